@@ -1,0 +1,218 @@
+"""The ``arena`` command line: thin commands over plain functions."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+from typer.exceptions import TyperException
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Seeded ViZDoom tournaments for ONNX policies; every game kept in a Parquet "
+    "leaderboard.",
+)
+# Redirected output gets a fixed width wide enough for every table, instead of Rich's 80.
+out = Console(width=None if sys.stdout.isatty() else 120)
+err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+MAX_GAMES = 1_000_000
+MAX_SEED = 2**63 - 1
+
+
+class UserError(Exception):
+    """Ends the command with one line on stderr and exit code 1."""
+
+
+def _fail(message: str) -> None:
+    raise UserError(message)
+
+
+LeaderboardDir = Annotated[
+    Path, typer.Option("--leaderboard", "-l", help="Leaderboard directory (or one run file).")
+]
+ScenarioFilter = Annotated[str | None, typer.Option(help="Only this scenario.")]
+RunFilter = Annotated[str | None, typer.Option("--run", help="Only this run id (or a prefix).")]
+EntrantFilter = Annotated[str | None, typer.Option("--entrant", help="Only this entrant.")]
+
+
+def _summary_tables(df, title: str) -> list[Table]:
+    from arena.stats import summarise
+    from arena.table import leaderboard_table
+
+    tables = []
+    for (scenario, mode), rows in df.groupby(["scenario", "action_mode"], sort=True):
+        runs = rows["run_id"].nunique()
+        head = f"{title} · {scenario} · {mode} · {runs} run{'s' if runs != 1 else ''}"
+        tables.append(leaderboard_table(summarise(rows), head))
+    return tables
+
+
+@app.command()
+def run(
+    files: Annotated[list[str] | None, typer.Argument(
+        help="Policy files (.onnx). Joint files play alone; a mover and a shooter with the "
+        "same arena.algo pair up into one entrant.", show_default=False)] = None,
+    games: Annotated[int, typer.Option(help="Games each entrant plays.")] = 100,
+    seed: Annotated[int, typer.Option(help="Base seed S: game i is seeded from (S, i).")] = 0,
+    scenario: Annotated[str, typer.Option(help="Scenario name (see scenarios/).")] = "basic",
+    workers: Annotated[int | None, typer.Option(
+        help="Worker processes, each pinned to a core. [default: all cores]",
+        show_default=False)] = None,
+    stochastic: Annotated[bool, typer.Option(
+        "--stochastic", help="Sample actions from the policy (seeded from S, i, entrant) "
+        "instead of argmax. q_values policies stay greedy.")] = False,
+    builtins: Annotated[bool, typer.Option(
+        "--builtins/--no-builtins", help="Add the built-ins random and oracle "
+        "(privileged), which bound the table.")] = True,
+    leaderboard: LeaderboardDir = Path("leaderboard"),
+) -> None:
+    """Play every entrant the FILES make on the same seeded games; store a run; print it."""
+    from arena.entrants import BUILTINS
+    from arena.runner import available_cores
+    from arena.tournament import build_entrants, run_tournament
+
+    cores = len(available_cores())
+    workers = cores if workers is None else workers
+    if not 1 <= games <= MAX_GAMES:
+        _fail(f"--games must be from 1 to {MAX_GAMES}, got {games}")
+    if not 0 <= seed <= MAX_SEED:
+        _fail(f"--seed must be from 0 to 2**63-1, got {seed}")
+    if not 1 <= workers <= cores:
+        _fail(f"--workers must be from 1 to {cores} (the cores this process may use), "
+              f"got {workers}")
+    specs = build_entrants(files or [], BUILTINS if builtins else (), scenario)
+    workers = min(workers, len(specs) * games)
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TextColumn("{task.fields[last]}"), console=err,
+                  transient=True) as progress:
+        task = progress.add_task(f"{len(specs)} entrants × {games} games", total=len(specs) * games,
+                                 last="")
+
+        def advance(result):
+            spec = specs[result.entrant]
+            progress.update(task, advance=1,
+                            last=f"{spec.name} game {result.game}: {result.record.reward:+.0f}")
+
+        result = run_tournament(specs, games, seed, scenario=scenario, workers=workers,
+                                stochastic=stochastic, leaderboard=leaderboard,
+                                on_result=advance)
+    for table in _summary_tables(result.rows, f"run {result.run_id}"):
+        out.print(table)
+    err.print(f"{len(result.rows)} games stored in {result.path}")
+
+
+@app.command(name="leaderboard")
+def leaderboard_cmd(
+    leaderboard: LeaderboardDir = Path("leaderboard"),
+    scenario: ScenarioFilter = None,
+    run: RunFilter = None,
+    entrant: EntrantFilter = None,
+) -> None:
+    """The table of every stored game, per entrant (filter by scenario, run, entrant)."""
+    from arena.store import load_leaderboard
+
+    if not leaderboard.exists():
+        _fail(f"{leaderboard}: no such leaderboard (run 'arena run' first)")
+    df = load_leaderboard(leaderboard, scenario=scenario, run=run, entrant=entrant)
+    if df.empty:
+        _fail(f"{leaderboard}: no stored games match")
+    for table in _summary_tables(df, "leaderboard"):
+        out.print(table)
+
+
+EXPORT_FORMATS = (".parquet", ".csv", ".json")
+
+
+@app.command()
+def export(
+    destination: Annotated[Path, typer.Argument(help="OUT.parquet, OUT.csv or OUT.json.",
+                                                show_default=False)],
+    leaderboard: LeaderboardDir = Path("leaderboard"),
+    scenario: ScenarioFilter = None,
+    run: RunFilter = None,
+    entrant: EntrantFilter = None,
+) -> None:
+    """Write the stored per-game rows (filtered) to Parquet, CSV or JSON."""
+    from arena.store import load_leaderboard
+
+    suffix = destination.suffix.lower()
+    if suffix not in EXPORT_FORMATS:
+        _fail(f"{destination}: unknown format {suffix or '(none)'}; use "
+              f"{', '.join(EXPORT_FORMATS)}")
+    if not leaderboard.exists():
+        _fail(f"{leaderboard}: no such leaderboard (run 'arena run' first)")
+    df = load_leaderboard(leaderboard, scenario=scenario, run=run, entrant=entrant)
+    destination.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".parquet":
+        df.to_parquet(destination, index=False)
+    elif suffix == ".csv":
+        df.to_csv(destination, index=False)
+    else:
+        df.to_json(destination, orient="records", date_format="iso", indent=1)
+    err.print(f"{len(df)} rows written to {destination}")
+
+
+@app.command()
+def inspect(
+    files: Annotated[list[Path], typer.Argument(help="Policy files to check.",
+                                                show_default=False)],
+) -> None:
+    """Check policy files by contract v1 and show what they declare."""
+    from arena.policy import ContractError, load_policy
+
+    failed = 0
+    for path in files:
+        try:
+            info = load_policy(path).info
+        except ContractError as e:
+            err.print(f"refused: {e}", markup=False)
+            failed += 1
+            continue
+        table = Table(title=f"{path}", title_justify="left", show_header=False)
+        table.add_column("key", style="bold")
+        table.add_column("value")
+        obs = info.obs
+        table.add_row("verdict", "[green]accepted[/] (contract 1)")
+        table.add_row("role / algo", f"{info.role} / {info.algo}")
+        table.add_row("output", f"{info.output} [{info.n_actions}]")
+        table.add_row("observation", f"{obs.channels}×{obs.height}×{obs.width} from a "
+                      f"{obs.screen[0]}x{obs.screen[1]} screen, crop {obs.crop}, "
+                      f"stack start {obs.stack_start}, {obs.frames} frames")
+        table.add_row("frame skip", str(info.frame_skip))
+        table.add_row("sha256", info.sha256)
+        for key, value in sorted(info.metadata.items()):
+            table.add_row(key, value if len(value) <= 200 else value[:200] + "…")
+        out.print(table)
+    if failed:
+        raise typer.Exit(1)
+
+
+def main() -> None:
+    """Entry point: user errors end in one line on stderr, never a traceback."""
+    from arena.entrants import EntrantError
+    from arena.policy import ContractError
+    from arena.scenarios import UnknownScenario
+    from arena.tournament import InputError
+
+    try:
+        rc = app(standalone_mode=False)
+    except (UserError, ContractError, EntrantError, InputError, UnknownScenario) as e:
+        err.print(f"arena: error: {e}", markup=False)
+        sys.exit(1)
+    except (KeyboardInterrupt, typer.Abort):
+        err.print("arena: interrupted; runs already stored are untouched", markup=False)
+        sys.exit(130)
+    except TyperException as e:  # usage errors: a bad option, a missing argument
+        message = e.format_message() if hasattr(e, "format_message") else str(e)
+        if message:  # empty after no_args_is_help has printed the help
+            err.print(f"arena: error: {message}", markup=False)
+        sys.exit(2)
+    sys.exit(rc if isinstance(rc, int) else 0)
