@@ -24,7 +24,8 @@ out = Console(width=None if sys.stdout.isatty() else 120)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 MAX_GAMES = 1_000_000
-MAX_SEED = 2**63 - 1
+DEFAULT_SEED = 100_000  # the episodes PAPER.md measured Basic on
+MAX_SEED = 2**32 - 1
 
 
 class UserError(Exception):
@@ -61,7 +62,9 @@ def run(
         help="Policy files (.onnx). Joint files play alone; a mover and a shooter with the "
         "same arena.algo pair up into one entrant.", show_default=False)] = None,
     games: Annotated[int, typer.Option(help="Games each entrant plays.")] = 100,
-    seed: Annotated[int, typer.Option(help="Base seed S: game i is seeded from (S, i).")] = 0,
+    seed: Annotated[int, typer.Option(
+        help="Base seed S: game i is the ViZDoom episode of seed S + i (runs with seeds "
+        "less than --games apart share games).")] = DEFAULT_SEED,
     scenario: Annotated[str, typer.Option(help="Scenario name (see scenarios/).")] = "basic",
     workers: Annotated[int | None, typer.Option(
         help="Worker processes, each pinned to a core. [default: all cores]",
@@ -83,8 +86,9 @@ def run(
     workers = cores if workers is None else workers
     if not 1 <= games <= MAX_GAMES:
         _fail(f"--games must be from 1 to {MAX_GAMES}, got {games}")
-    if not 0 <= seed <= MAX_SEED:
-        _fail(f"--seed must be from 0 to 2**63-1, got {seed}")
+    if not 0 <= seed <= MAX_SEED - games + 1:
+        _fail(f"--seed must be from 0 to {MAX_SEED - games + 1} (engine seeds S..S+games-1 "
+              f"must fit 32 bits), got {seed}")
     if not 1 <= workers <= cores:
         _fail(f"--workers must be from 1 to {cores} (the cores this process may use), "
               f"got {workers}")

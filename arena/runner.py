@@ -28,9 +28,21 @@ from arena.scenarios import Scenario, load_scenario
 CHUNK_GAMES = 5
 
 
+MAX_ENGINE_SEED = 2**32 - 1
+
+
 def game_seed(base_seed: int, game: int) -> int:
-    """The engine seed of game ``game`` of a run with base seed ``base_seed``."""
-    return int(np.random.SeedSequence([base_seed, game]).generate_state(1, np.uint32)[0])
+    """The engine seed of game ``game`` of a run with base seed ``base_seed``: ``S + i``.
+
+    Plain addition keeps the episodes recognisable outside the arena (``set_seed(S + i)`` in
+    any ViZDoom script replays game i), and the default S = 100000 plays the very episodes
+    PAPER.md's facts were measured on. Runs whose base seeds differ by less than their game
+    count share episodes.
+    """
+    seed = base_seed + game
+    if not 0 <= seed <= MAX_ENGINE_SEED:
+        raise ValueError(f"engine seed {seed} is outside 0..{MAX_ENGINE_SEED}")
+    return seed
 
 
 def available_cores() -> list[int]:

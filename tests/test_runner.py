@@ -14,24 +14,22 @@ def _comparable(df: pd.DataFrame) -> pd.DataFrame:
         drop=True)
 
 
-def test_game_seeds_depend_on_base_seed_and_index_only():
-    assert game_seed(7, 3) == game_seed(7, 3)
-    seeds = {game_seed(7, i) for i in range(100)}
-    assert len(seeds) == 100
-    assert game_seed(8, 3) != game_seed(7, 3)
+def test_game_seeds_are_base_plus_index():
+    assert [game_seed(100000, i) for i in range(3)] == [100000, 100001, 100002]
+    with pytest.raises(ValueError):
+        game_seed(2**32 - 1, 1)
 
 
 def test_oracle_reaches_the_ceiling_and_random_is_far_below():
     specs = [builtin_entrant("oracle", 4), builtin_entrant("random", 4)]
-    results = play_games(specs, games=100, base_seed=0)
+    results = play_games(specs, games=100, base_seed=100000)
     oracle = [r.record for r in results if r.entrant == 0]
     rand = [r.record for r in results if r.entrant == 1]
-    # The ceiling of a 100-game mean depends on the spawns drawn (about ±2, see README);
-    # seed 0 draws far spawns: the oracle scores about 80 on it and about 82 on average.
-    assert np.mean([r.reward for r in oracle]) >= 79.5
+    # PAPER.md's episodes (seeds 100000-100099): a scripted player scores about 83.2.
+    assert np.mean([r.reward for r in oracle]) >= 82.0
     assert all(r.killed for r in oracle)
     assert np.mean([r.shots for r in oracle]) <= 1.05
-    assert np.mean([r.reward for r in rand]) < 0.0
+    assert np.mean([r.reward for r in rand]) < -100.0  # PAPER.md: about -153
 
 
 def test_pairing_by_algo_and_entrant_kinds(policies):

@@ -1,0 +1,41 @@
+"""The paper's network: four 32-channel convolutions (5x5, 4x4, 3x3, 3x3, stride 2, ReLU),
+then fully connected 512 and 64, then the output. Actors and critics alike.
+
+The input is the arena's observation, 0-255; the network scales it by 1/255 itself, so the
+exported file takes exactly what the arena feeds it.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+CONVS = ((5, 2), (4, 2), (3, 2), (3, 2))  # (kernel, stride)
+CHANNELS = 32
+HIDDEN = (512, 64)
+
+
+class PaperNet(nn.Module):
+    def __init__(self, obs_shape: tuple[int, int, int], n_out: int) -> None:
+        super().__init__()
+        c, h, w = obs_shape
+        layers: list[nn.Module] = []
+        for kernel, stride in CONVS:
+            layers += [nn.Conv2d(c, CHANNELS, kernel, stride), nn.ReLU()]
+            c = CHANNELS
+            h, w = (h - kernel) // stride + 1, (w - kernel) // stride + 1
+            if h < 1 or w < 1:
+                raise ValueError(f"observation {obs_shape} is too small for the paper's convs")
+        self.convs = nn.Sequential(*layers)
+        sizes = (CHANNELS * h * w, *HIDDEN)
+        fc: list[nn.Module] = []
+        for a, b in zip(sizes[:-1], sizes[1:], strict=True):
+            fc += [nn.Linear(a, b), nn.ReLU()]
+        self.fc = nn.Sequential(*fc)
+        self.out = nn.Linear(HIDDEN[-1], n_out)
+        self.obs_shape = obs_shape
+        self.n_out = n_out
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        x = self.convs(obs * (1.0 / 255.0))
+        return self.out(self.fc(x.flatten(1)))
