@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -197,6 +198,57 @@ def inspect(
         out.print(table)
     if failed:
         raise typer.Exit(1)
+
+
+@app.command()
+def train(
+    algo: Annotated[str, typer.Argument(help="Algorithm: mappo or ppo.", show_default=False)],
+    steps: Annotated[int | None, typer.Option(help="Environment steps (default: the "
+                                              "preset's).", show_default=False)] = None,
+    seed: Annotated[int | None, typer.Option(help="Training seed (default: the preset's).",
+                                             show_default=False)] = None,
+    preset: Annotated[str, typer.Option(help="Config preset: fast (tuned for 2 CPU cores) "
+                                        "or paper (the paper's Table 2).")] = "fast",
+    out: Annotated[Path, typer.Option(help="Where the exported policies go.")] = Path(
+        "policies"),
+    run_dir: Annotated[Path | None, typer.Option(
+        help="Checkpoint and training log folder; an interrupted run resumes from it. "
+        "[default: runs/ALGO-PRESET-sSEED]", show_default=False)] = None,
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", help="Override one config field, KEY=VALUE (repeatable); the fields are "
+        "listed below.", show_default=False)] = None,
+) -> None:
+    """Train ALGO on Basic and export it to ONNX (needs the training extra)."""
+    try:
+        cli = importlib.import_module("training.cli")
+    except ImportError as e:
+        _fail(f"training needs the training extra: pip install -e '.[training]' ({e})")
+    columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn(), TextColumn("{task.fields[rate]} · {task.fields[last]}"))
+    with Progress(*columns, console=err, transient=True) as progress:
+        task = progress.add_task(f"train {algo}", total=None, rate="", last="no eval yet")
+
+        def update(row):
+            fields = {"rate": f"{row['env_steps'] / max(row['wall_s'], 1e-9):.0f} steps/s"}
+            if row.get("eval_mean") is not None and row["eval_mean"] == row["eval_mean"]:
+                fields["last"] = (f"eval {row['eval_mean']:.1f} "
+                                  f"(kills {100 * row['eval_kill_rate']:.0f}%)")
+            progress.update(task, completed=row["env_steps"], **fields)
+
+        try:
+            result = cli.run_training(algo, steps=steps, seed=seed, preset=preset, out=out,
+                                      run_dir=run_dir, overrides=set_ or [],
+                                      progress=update)
+        except ValueError as e:
+            _fail(str(e))
+    log = result["log"]
+    evals = log.dropna(subset=["eval_mean"]) if "eval_mean" in log else log.iloc[0:0]
+    if len(evals):
+        last = evals.iloc[-1]
+        err.print(f"final eval: {last['eval_mean']:.1f} mean reward over "
+                  f"{result['config'].eval_games} games, kills {100 * last['eval_kill_rate']:.0f}%")
+    err.print(f"trained in {result['seconds']:.0f} s; run folder {result['run_dir']}; "
+              f"policies: {', '.join(str(p) for p in result['policies'])}")
 
 
 def main() -> None:

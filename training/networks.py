@@ -13,15 +13,27 @@ from torch import nn
 CONVS = ((5, 2), (4, 2), (3, 2), (3, 2))  # (kernel, stride)
 CHANNELS = 32
 HIDDEN = (512, 64)
+RELU_GAIN = 2**0.5
+
+
+def _init(layer: nn.Module, gain: float) -> nn.Module:
+    nn.init.orthogonal_(layer.weight, gain)
+    nn.init.zeros_(layer.bias)
+    return layer
 
 
 class PaperNet(nn.Module):
-    def __init__(self, obs_shape: tuple[int, int, int], n_out: int) -> None:
+    """``out_gain`` scales the output layer's orthogonal init: small for actors (near-uniform
+    first policies), 1 for critics. Hidden layers use gain sqrt(2), as is usual for ReLU; with
+    torch's default init the deep ReLU stack starts nearly blind to its input."""
+
+    def __init__(self, obs_shape: tuple[int, int, int], n_out: int,
+                 out_gain: float = 1.0) -> None:
         super().__init__()
         c, h, w = obs_shape
         layers: list[nn.Module] = []
         for kernel, stride in CONVS:
-            layers += [nn.Conv2d(c, CHANNELS, kernel, stride), nn.ReLU()]
+            layers += [_init(nn.Conv2d(c, CHANNELS, kernel, stride), RELU_GAIN), nn.ReLU()]
             c = CHANNELS
             h, w = (h - kernel) // stride + 1, (w - kernel) // stride + 1
             if h < 1 or w < 1:
@@ -30,9 +42,9 @@ class PaperNet(nn.Module):
         sizes = (CHANNELS * h * w, *HIDDEN)
         fc: list[nn.Module] = []
         for a, b in zip(sizes[:-1], sizes[1:], strict=True):
-            fc += [nn.Linear(a, b), nn.ReLU()]
+            fc += [_init(nn.Linear(a, b), RELU_GAIN), nn.ReLU()]
         self.fc = nn.Sequential(*fc)
-        self.out = nn.Linear(HIDDEN[-1], n_out)
+        self.out = _init(nn.Linear(HIDDEN[-1], n_out), out_gain)
         self.obs_shape = obs_shape
         self.n_out = n_out
 
