@@ -218,7 +218,9 @@ def train(
         "--set", help="Override one config field, KEY=VALUE (repeatable); the fields are "
         "listed below.", show_default=False)] = None,
 ) -> None:
-    """Train ALGO on Basic and export it to ONNX (needs the training extra)."""
+    """Train ALGO on Basic and export it to ONNX with a card and a training curve (needs the
+    training extra). An interrupted run (Ctrl-C) saves a checkpoint; the same command
+    resumes it."""
     try:
         cli = importlib.import_module("training.cli")
     except ImportError as e:
@@ -238,7 +240,8 @@ def train(
         try:
             result = cli.run_training(algo, steps=steps, seed=seed, preset=preset, out=out,
                                       run_dir=run_dir, overrides=set_ or [],
-                                      progress=update)
+                                      progress=update,
+                                      command=" ".join(["arena", *sys.argv[1:]]))
         except ValueError as e:
             _fail(str(e))
     log = result["log"]

@@ -6,13 +6,16 @@ import shutil
 import time
 from pathlib import Path
 
+from training.card import card_text, plot_curve
 from training.config import PRESETS, parse_overrides
 from training.core import ALGORITHMS, policy_paths, train
 
 
 def run_training(algo: str, *, steps: int | None, seed: int | None, preset: str,
-                 out: Path, run_dir: Path | None, overrides: list[str], progress) -> dict:
-    """Train, keep the run directory (checkpoint, log) and copy the policies into ``out``.
+                 out: Path, run_dir: Path | None, overrides: list[str], progress,
+                 command: str) -> dict:
+    """Train, keep the run directory (checkpoint, log) and copy the policies into ``out``,
+    with a card (``ALGO.md``), the training curve and the training log.
 
     Raises ValueError with a one-line reason for a bad algorithm, preset or override.
     """
@@ -35,5 +38,9 @@ def run_training(algo: str, *, steps: int | None, seed: int | None, preset: str,
     for path in policy_paths(algo, ALGORITHMS[algo].agents, run_dir):
         shutil.copy2(path, out / path.name)
         shipped.append(out / path.name)
-    return {"run_dir": run_dir, "policies": shipped, "log": result.log,
+    log = result.log
+    log.to_parquet(out / f"{algo}_train_log.parquet", index=False)
+    curve = plot_curve(log, out / f"{algo}_curve.png", f"{algo} on Basic, seed {cfg.seed}")
+    (out / f"{algo}.md").write_text(card_text(algo, log, cfg, command, shipped, curve))
+    return {"run_dir": run_dir, "policies": shipped, "log": log,
             "seconds": time.perf_counter() - t0, "config": cfg}

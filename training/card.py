@@ -1,0 +1,104 @@
+"""A shipped policy's card and training curve, written from its training log."""
+
+from __future__ import annotations
+
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+MILESTONES = (75.0, 80.0, 82.0)
+
+
+def machine() -> str:
+    """This machine in words: CPU model, usable cores, OS."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    cores = len(os.sched_getaffinity(0))
+    return f"{model}, {cores} cores, {platform.system()} {platform.release()}"
+
+
+def milestones(log: pd.DataFrame, thresholds=MILESTONES) -> dict[float, tuple[int, float] | None]:
+    """(env steps, wall seconds) when the evaluation first reached each threshold."""
+    evals = log.dropna(subset=["eval_mean"])
+    out = {}
+    for thr in thresholds:
+        hit = evals[evals["eval_mean"] >= thr]
+        out[thr] = None if hit.empty else (int(hit.iloc[0]["env_steps"]),
+                                           float(hit.iloc[0]["wall_s"]))
+    return out
+
+
+def plot_curve(log: pd.DataFrame, path: Path, title: str) -> Path:
+    """Evaluation mean (and training episode reward) against env steps, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    evals = log.dropna(subset=["eval_mean"])
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    ax.plot(log["env_steps"], log["episode_reward"].rolling(5, min_periods=1).mean(),
+            color="0.6", lw=1, label="training episodes (mean of 5 updates)")
+    ax.plot(evals["env_steps"], evals["eval_mean"], "o-", color="C0", lw=2,
+            label="evaluation: 100 seeded games, greedy")
+    ax.axhline(83.3, color="C3", ls="--", lw=1, label="oracle on the same games (privileged)")
+    ax.set_ylim(max(-320, float(np.nanmin(log["episode_reward"])) - 10), 100)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("mean reward")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def card_text(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Path],
+              curve: Path) -> str:
+    """The markdown card: how it was trained and how it scores."""
+    evals = log.dropna(subset=["eval_mean"])
+    last = evals.iloc[-1]
+    best = evals.loc[evals["eval_mean"].idxmax()]
+    wall = float(log["wall_s"].iloc[-1])
+    lines = [
+        f"# {algo}",
+        "",
+        f"Files: {', '.join(f'`{p.name}`' for p in policies)}. Trained by this repository's "
+        "`training` code.",
+        "",
+        "## How it was trained",
+        f"- command: `{command}`",
+        f"- seed {cfg.seed}, {int(log['env_steps'].iloc[-1]):,} environment steps, "
+        f"{wall:.0f} s wall (evaluations included)",
+        f"- machine: {machine()}",
+        f"- config (also stored in each file as `arena.config`): frame skip {cfg.frame_skip}, "
+        f"observation {cfg.channels}x{cfg.height}x{cfg.width} from a {cfg.screen} screen "
+        f"cropped {cfg.crop}, {cfg.n_envs} envs x {cfg.rollout} steps per update, "
+        f"{cfg.epochs} epochs, minibatch {cfg.minibatch}, lr {cfg.lr:g} to {cfg.lr_end:g}, "
+        f"gamma {cfg.gamma}, lambda {cfg.gae_lambda}, clip {cfg.clip}, entropy {cfg.entropy}",
+        "",
+        "## How it scores",
+        f"Evaluation: the arena's {cfg.eval_games} seeded games (base seed {cfg.eval_seed}, "
+        "the same games as `arena run --games 100`), greedy actions.",
+        f"- final: mean reward **{last['eval_mean']:.2f}** (std {last['eval_std']:.2f}), "
+        f"kills {100 * last['eval_kill_rate']:.0f}%, {last['eval_shots']:.2f} shots and "
+        f"{last['eval_steps']:.1f} steps per game",
+        f"- best evaluation during training: {best['eval_mean']:.2f} at "
+        f"{int(best['env_steps']):,} steps",
+        "- first reached (from the training log):",
+    ]
+    for thr, hit in milestones(log).items():
+        lines.append(f"  - {thr:g}: " + ("not reached" if hit is None else
+                                          f"{hit[0]:,} steps, {hit[1]:.0f} s"))
+    lines += ["", f"![training curve]({curve.name})", ""]
+    return "\n".join(lines)
