@@ -200,7 +200,18 @@ def inspect(
         raise typer.Exit(1)
 
 
-@app.command()
+def _config_fields() -> str:
+    # training.config is plain dataclasses (no torch), so --help can list the fields even
+    # where the training extra is not installed.
+    try:
+        help_text = importlib.import_module("training.config").config_help()
+    except ImportError:
+        return ""
+    return "Config fields (--set KEY=VALUE):\n\n" + "\n\n".join(
+        f"  {line}" for line in help_text.splitlines())
+
+
+@app.command(epilog=_config_fields())
 def train(
     algo: Annotated[str, typer.Argument(help="Algorithm: mappo or ppo.", show_default=False)],
     steps: Annotated[int | None, typer.Option(help="Environment steps (default: the "

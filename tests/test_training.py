@@ -66,3 +66,14 @@ def test_overrides_are_typed_and_checked():
         parse_overrides(TINY, ["n_envs=many"])
     with pytest.raises(ValueError, match="KEY=VALUE"):
         parse_overrides(TINY, ["nonsense"])
+
+
+def test_milestones_from_a_log_by_hand():
+    from training.card import milestones
+
+    log = pd.DataFrame({
+        "env_steps": [100, 200, 300, 400],
+        "wall_s": [1.0, 2.0, 3.0, 4.0],
+        "eval_mean": [70.0, np.nan, 80.5, 79.0],
+    })
+    assert milestones(log, (75, 80, 82)) == {75: (300, 3.0), 80: (300, 3.0), 82: None}

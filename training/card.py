@@ -37,7 +37,17 @@ def milestones(log: pd.DataFrame, thresholds=MILESTONES) -> dict[float, tuple[in
     return out
 
 
-def plot_curve(log: pd.DataFrame, path: Path, title: str) -> Path:
+def oracle_mean(cfg) -> float:
+    """The privileged oracle's mean reward on the evaluation games: the curve's ceiling."""
+    from arena.entrants import builtin_entrant
+    from arena.runner import play_games
+
+    results = play_games([builtin_entrant("oracle", cfg.frame_skip)], cfg.eval_games,
+                         cfg.eval_seed)
+    return float(np.mean([r.record.reward for r in results]))
+
+
+def plot_curve(log: pd.DataFrame, path: Path, title: str, ceiling: float) -> Path:
     """Evaluation mean (and training episode reward) against env steps, as a PNG."""
     import matplotlib
 
@@ -50,7 +60,8 @@ def plot_curve(log: pd.DataFrame, path: Path, title: str) -> Path:
             color="0.6", lw=1, label="training episodes (mean of 5 updates)")
     ax.plot(evals["env_steps"], evals["eval_mean"], "o-", color="C0", lw=2,
             label="evaluation: 100 seeded games, greedy")
-    ax.axhline(83.3, color="C3", ls="--", lw=1, label="oracle on the same games (privileged)")
+    ax.axhline(ceiling, color="C3", ls="--", lw=1,
+               label=f"oracle on the same games (privileged): {ceiling:.1f}")
     ax.set_ylim(max(-320, float(np.nanmin(log["episode_reward"])) - 10), 100)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("mean reward")
@@ -63,8 +74,20 @@ def plot_curve(log: pd.DataFrame, path: Path, title: str) -> Path:
     return path
 
 
+def write_card(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Path],
+               out: Path) -> Path:
+    """Write ``ALGO.md``, ``ALGO_curve.png`` and ``ALGO_train_log.parquet`` into ``out``."""
+    ceiling = oracle_mean(cfg)
+    log.to_parquet(out / f"{algo}_train_log.parquet", index=False)
+    curve = plot_curve(log, out / f"{algo}_curve.png", f"{algo} on Basic, seed {cfg.seed}",
+                       ceiling)
+    card = out / f"{algo}.md"
+    card.write_text(card_text(algo, log, cfg, command, policies, curve, ceiling))
+    return card
+
+
 def card_text(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Path],
-              curve: Path) -> str:
+              curve: Path, ceiling: float) -> str:
     """The markdown card: how it was trained and how it scores."""
     evals = log.dropna(subset=["eval_mean"])
     last = evals.iloc[-1]
@@ -92,7 +115,8 @@ def card_text(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Pa
         "the same games as `arena run --games 100`), greedy actions.",
         f"- final: mean reward **{last['eval_mean']:.2f}** (std {last['eval_std']:.2f}), "
         f"kills {100 * last['eval_kill_rate']:.0f}%, {last['eval_shots']:.2f} shots and "
-        f"{last['eval_steps']:.1f} steps per game",
+        f"{last['eval_steps']:.1f} steps per game; the privileged oracle scores "
+        f"{ceiling:.2f} on the same games",
         f"- best evaluation during training: {best['eval_mean']:.2f} at "
         f"{int(best['env_steps']):,} steps",
         "- first reached (from the training log):",

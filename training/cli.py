@@ -6,7 +6,7 @@ import shutil
 import time
 from pathlib import Path
 
-from training.card import card_text, plot_curve
+from training.card import write_card
 from training.config import PRESETS, parse_overrides
 from training.core import ALGORITHMS, policy_paths, train
 
@@ -39,8 +39,6 @@ def run_training(algo: str, *, steps: int | None, seed: int | None, preset: str,
         shutil.copy2(path, out / path.name)
         shipped.append(out / path.name)
     log = result.log
-    log.to_parquet(out / f"{algo}_train_log.parquet", index=False)
-    curve = plot_curve(log, out / f"{algo}_curve.png", f"{algo} on Basic, seed {cfg.seed}")
-    (out / f"{algo}.md").write_text(card_text(algo, log, cfg, command, shipped, curve))
+    write_card(algo, log, cfg, command, shipped, out)
     return {"run_dir": run_dir, "policies": shipped, "log": log,
             "seconds": time.perf_counter() - t0, "config": cfg}
