@@ -41,3 +41,20 @@ def softmax(x: np.ndarray) -> np.ndarray:
     """Softmax over the last axis, stable for large logits."""
     z = np.exp(x - np.max(x, axis=-1, keepdims=True))
     return z / np.sum(z, axis=-1, keepdims=True)
+
+
+def role_values(joint_values: np.ndarray, output: str, role: str) -> np.ndarray:
+    """A joint policy's outputs ``[..., 6]`` as one role's outputs ``[..., 3]`` or ``[..., 2]``.
+
+    logits: softmax, sum the probabilities over the other agent's actions, and return the
+    log of that marginal (so a softmax of the result gives the marginal back). q_values: the
+    maximum over the other agent's actions.
+    """
+    table = joint_values.reshape(*joint_values.shape[:-1], N_MOVER, N_SHOOTER)
+    other = -1 if role == "mover" else -2
+    if role not in ("mover", "shooter"):
+        raise ValueError(f"a joint policy can stand in for mover or shooter, not {role!r}")
+    if output == "q_values":
+        return table.max(axis=other)
+    probs = softmax(joint_values.astype(np.float64)).reshape(table.shape)
+    return np.log(probs.sum(axis=other))

@@ -80,8 +80,18 @@ def run(
 ) -> None:
     """Play every entrant the FILES make on the same seeded games; store a run; print it."""
     from arena.entrants import BUILTINS
+    from arena.tournament import build_entrants
+
+    workers = _check_run_options(games, seed, workers)
+    specs = build_entrants(files or [], BUILTINS if builtins else (), scenario)
+    result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard)
+    for table in _summary_tables(result.rows, f"run {result.run_id}"):
+        out.print(table)
+
+
+def _check_run_options(games: int, seed: int, workers: int | None) -> int:
+    """Validate --games, --seed, --workers; the worker count to use."""
     from arena.runner import available_cores
-    from arena.tournament import build_entrants, run_tournament
 
     cores = len(available_cores())
     workers = cores if workers is None else workers
@@ -93,7 +103,13 @@ def run(
     if not 1 <= workers <= cores:
         _fail(f"--workers must be from 1 to {cores} (the cores this process may use), "
               f"got {workers}")
-    specs = build_entrants(files or [], BUILTINS if builtins else (), scenario)
+    return workers
+
+
+def _play(specs, games, seed, scenario, workers, stochastic, leaderboard):
+    """Play and store a run with a progress bar; the RunResult."""
+    from arena.tournament import run_tournament
+
     workers = min(workers, len(specs) * games)
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TextColumn("{task.fields[last]}"), console=err,
@@ -109,9 +125,93 @@ def run(
         result = run_tournament(specs, games, seed, scenario=scenario, workers=workers,
                                 stochastic=stochastic, leaderboard=leaderboard,
                                 on_result=advance)
-    for table in _summary_tables(result.rows, f"run {result.run_id}"):
-        out.print(table)
     err.print(f"{len(result.rows)} games stored in {result.path}")
+    return result
+
+
+PolicyDir = Annotated[Path, typer.Option("--policies", "-p",
+                                         help="Folder the names are looked up in.")]
+
+
+@app.command()
+def mix(
+    mover: Annotated[str | None, typer.Option(
+        help="The mover: an arena.algo in --policies, a path, or a built-in (random, "
+        "oracle). A joint policy plays the mover by its marginal.", show_default=False)] = None,
+    shooter: Annotated[str | None, typer.Option(
+        help="The shooter, named the same way.", show_default=False)] = None,
+    all_: Annotated[bool, typer.Option(
+        "--all", help="Every mover against every shooter (files, joint marginals, random), "
+        "shown as a matrix.")] = False,
+    png: Annotated[Path | None, typer.Option(
+        help="With --all: also write the matrix as a heatmap picture.",
+        show_default=False)] = None,
+    policies: PolicyDir = Path("policies"),
+    games: Annotated[int, typer.Option(help="Games each mix plays.")] = 100,
+    seed: Annotated[int, typer.Option(help="Base seed S (game i is engine seed S + i).")] = (
+        DEFAULT_SEED),
+    scenario: Annotated[str, typer.Option(help="Scenario name.")] = "basic",
+    workers: Annotated[int | None, typer.Option(
+        help="Worker processes. [default: all cores]", show_default=False)] = None,
+    stochastic: Annotated[bool, typer.Option("--stochastic", help="Sample actions.")] = False,
+    leaderboard: LeaderboardDir = Path("leaderboard"),
+) -> None:
+    """Play a mover of one algorithm with a shooter of another (kind mix), or --all of them."""
+    from arena.mixing import all_mixes, discover, matrix, mix_entrant, resolve
+    from arena.scenarios import load_scenario
+    from arena.table import matrix_png, matrix_table
+
+    load_scenario(scenario)
+    if all_ == (mover is not None or shooter is not None):
+        _fail("give --mover and --shooter, or --all")
+    if not all_ and (mover is None or shooter is None):
+        _fail("a mix needs both --mover and --shooter")
+    if png is not None and not all_:
+        _fail("--png goes with --all")
+    workers = _check_run_options(games, seed, workers)
+    found = discover(policies)
+    if all_:
+        for refused in found.refused:
+            err.print(f"warning: skipping {refused}", markup=False)
+        specs, skipped = all_mixes(found.infos, scenario)
+        for reason in skipped:
+            err.print(f"warning: not mixed: {reason}", markup=False)
+    else:
+        specs = [mix_entrant(resolve(mover, "mover", found.infos),
+                             resolve(shooter, "shooter", found.infos), scenario)]
+    result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard)
+    if not all_:
+        for table in _summary_tables(result.rows, f"mix run {result.run_id}"):
+            out.print(table)
+        return
+    reward, kills = matrix(result.rows, "reward"), matrix(result.rows, "killed")
+    title = f"cross-play, {games} games from seed {seed}, run {result.run_id}"
+    out.print(matrix_table(reward, kills, title))
+    if png is not None:
+        matrix_png(reward, kills, png, title)
+        err.print(f"heatmap written to {png}")
+
+
+@app.command(name="list")
+def list_policies(policies: PolicyDir = Path("policies")) -> None:
+    """Every policy file in the folder: role, algorithm, frame skip, observation, card score."""
+    from arena.mixing import card_score, discover
+
+    if not policies.is_dir():
+        _fail(f"{policies}: no such folder")
+    found = discover(policies)
+    table = Table(title=f"policies in {policies}", title_justify="left", header_style="bold")
+    for col in ("file", "role", "algo", "frame skip", "observation", "output", "card score"):
+        table.add_column(col, justify="right" if col in ("frame skip", "card score") else "left")
+    for info in found.infos:
+        score = card_score(policies, info.algo)
+        obs = info.obs
+        table.add_row(Path(info.path).name, info.role, info.algo, str(info.frame_skip),
+                      f"{obs.channels}x{obs.height}x{obs.width} of {obs.screen[0]}x"
+                      f"{obs.screen[1]}", info.output, "–" if score is None else f"{score:.2f}")
+    out.print(table)
+    for refused in found.refused:
+        err.print(f"refused: {refused}", markup=False)
 
 
 @app.command(name="leaderboard")

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arena.actions import N_JOINT, joint_action, softmax
+from arena.actions import ROLE_ACTIONS, joint_action, role_values, softmax, split_action
 from arena.engine import DEFAULT_SCREEN, Engine
 from arena.observation import FrameStack
 from arena.oracle import Oracle
@@ -38,11 +38,14 @@ class EntrantSpec:
     screen: tuple[int, int] = DEFAULT_SCREEN
     mover: PolicyInfo | None = None
     shooter: PolicyInfo | None = None
-    builtin: str | None = None
+    builtin: str | None = None  # the whole entrant is built in
+    mover_builtin: str | None = None  # a built-in half of a mix
+    shooter_builtin: str | None = None
 
     @property
     def privileged(self) -> bool:
-        return self.builtin == "oracle"
+        """Reads object positions (the oracle, or a mix with an oracle half)."""
+        return "oracle" in (self.builtin, self.mover_builtin, self.shooter_builtin)
 
     @property
     def display_name(self) -> str:
@@ -52,7 +55,8 @@ class EntrantSpec:
         """Provenance columns of one half: algo, file and sha256 (builtins name themselves)."""
         info = self.mover if role == "mover" else self.shooter
         if info is None:
-            return {"algo": self.builtin or "", "file": "", "sha256": ""}
+            name = self.builtin or getattr(self, f"{role}_builtin") or ""
+            return {"algo": name, "file": "", "sha256": ""}
         return {"algo": info.algo, "file": info.path, "sha256": info.sha256}
 
 
@@ -128,95 +132,119 @@ def sampling_rng(base_seed: int, game: int, entrant: str) -> np.random.Generator
     return np.random.default_rng([base_seed, game, zlib.crc32(entrant.encode())])
 
 
-class Controller:
-    """Picks a joint action each step of a game."""
+class Decider:
+    """Chooses one role's action (``joint``, ``mover`` or ``shooter``) each step."""
 
     needs_objects = False
 
-    def reset(self, engine: Engine, rng: np.random.Generator) -> None:
-        raise NotImplementedError
-
-    def act(self, engine: Engine) -> int:
-        raise NotImplementedError
-
-
-class RandomController(Controller):
-    def reset(self, engine, rng):
+    def reset(self, rng: np.random.Generator | None) -> None:
         self.rng = rng
 
-    def act(self, engine):
-        return int(self.rng.integers(N_JOINT))
+    def decide(self, engine: Engine) -> int:
+        raise NotImplementedError
 
 
-class OracleController(Controller):
+class RandomDecider(Decider):
+    def __init__(self, role: str) -> None:
+        self.n = ROLE_ACTIONS[role]
+
+    def decide(self, engine):
+        return int(self.rng.integers(self.n))
+
+
+class OracleDecider(Decider):
+    """The oracle's choice, or its mover or shooter part."""
+
     needs_objects = True
 
-    def __init__(self, frame_skip: int) -> None:
+    def __init__(self, role: str, frame_skip: int) -> None:
+        self.role = role
         self.oracle = Oracle(frame_skip)
 
-    def reset(self, engine, rng):
+    def reset(self, rng):
         self.oracle.reset()
 
-    def act(self, engine):
-        return self.oracle.act(engine.state().objects)
+    def decide(self, engine):
+        joint = self.oracle.act(engine.state().objects)
+        if self.role == "joint":
+            return joint
+        move, shoot = split_action(joint)
+        return move if self.role == "mover" else shoot
 
 
-class _Half:
-    """One policy network with its own frame stack."""
+class PolicyDecider(Decider):
+    """A policy network with its own frame stack; a joint policy playing one role answers
+    with its marginal for that role (``role_values``)."""
 
-    def __init__(self, policy: Policy) -> None:
+    def __init__(self, policy: Policy, role: str, stochastic: bool) -> None:
         self.policy = policy
+        self.role = role
         self.stack = FrameStack(policy.info.obs)
-        self.sample = policy.info.output == "logits"
+        self.project = policy.info.role == "joint" and role != "joint"
+        self.sample = stochastic and policy.info.output == "logits"
 
-    def outputs(self, screen: np.ndarray, first: bool) -> np.ndarray:
-        obs = self.stack.reset(screen) if first else self.stack.push(screen)
-        return self.policy(obs[None])[0]
-
-
-def _choose(values: np.ndarray, half: _Half, rng: np.random.Generator | None) -> int:
-    if rng is not None and half.sample:
-        return int(rng.choice(len(values), p=softmax(values.astype(np.float64))))
-    return int(np.argmax(values))
-
-
-class PolicyController(Controller):
-    """A joint policy, or a mover and a shooter network combined into one joint action."""
-
-    def __init__(self, mover: Policy, shooter: Policy | None, stochastic: bool) -> None:
-        self.mover = _Half(mover)
-        self.shooter = _Half(shooter) if shooter is not None else None
-        self.stochastic = stochastic
-
-    def reset(self, engine, rng):
-        self.rng = rng if self.stochastic else None
+    def reset(self, rng):
+        self.rng = rng
         self.first = True
 
-    def act(self, engine):
+    def decide(self, engine):
         screen = engine.screen()
-        first, self.first = self.first, False
-        m = _choose(self.mover.outputs(screen, first), self.mover, self.rng)
-        if self.shooter is None:
-            return m
-        s = _choose(self.shooter.outputs(screen, first), self.shooter, self.rng)
-        return joint_action(m, s)
+        obs = self.stack.reset(screen) if self.first else self.stack.push(screen)
+        self.first = False
+        values = self.policy(obs[None])[0]
+        if self.project:
+            values = role_values(values, self.policy.info.output, self.role)
+        if self.sample:
+            return int(self.rng.choice(len(values), p=softmax(values.astype(np.float64))))
+        return int(np.argmax(values))
+
+
+class Controller:
+    """Picks a joint action each step: from one joint decider, or a mover and a shooter."""
+
+    def __init__(self, deciders: dict[str, Decider]) -> None:
+        self.deciders = deciders
+        self.needs_objects = any(d.needs_objects for d in deciders.values())
+
+    def reset(self, engine: Engine, rng: np.random.Generator) -> None:
+        for d in self.deciders.values():
+            d.reset(rng)
+
+    def act(self, engine: Engine) -> int:
+        if "joint" in self.deciders:
+            return self.deciders["joint"].decide(engine)
+        return joint_action(self.deciders["mover"].decide(engine),
+                            self.deciders["shooter"].decide(engine))
+
+
+def _decider(info: PolicyInfo | None, builtin: str | None, role: str, frame_skip: int,
+             policies, stochastic: bool) -> Decider:
+    if builtin == "random":
+        return RandomDecider(role)
+    if builtin == "oracle":
+        return OracleDecider(role, frame_skip)
+    return PolicyDecider(policies(info), role, stochastic)
 
 
 def make_controller(spec: EntrantSpec, policies, stochastic: bool) -> Controller:
     """A controller for ``spec``; ``policies(info)`` returns the worker's cached Policy."""
-    if spec.builtin == "random":
-        return RandomController()
-    if spec.builtin == "oracle":
-        return OracleController(spec.frame_skip)
+    if spec.builtin is not None:
+        return Controller({"joint": _decider(None, spec.builtin, "joint", spec.frame_skip,
+                                             policies, stochastic)})
     if spec.kind == "joint":
-        return PolicyController(policies(spec.mover), None, stochastic)
-    return PolicyController(policies(spec.mover), policies(spec.shooter), stochastic)
+        return Controller({"joint": PolicyDecider(policies(spec.mover), "joint", stochastic)})
+    return Controller({
+        role: _decider(getattr(spec, role), getattr(spec, f"{role}_builtin"), role,
+                       spec.frame_skip, policies, stochastic)
+        for role in ("mover", "shooter")
+    })
 
 
 __all__ = [
     "BUILTINS",
     "ContractError",
     "Controller",
+    "Decider",
     "EntrantError",
     "EntrantSpec",
     "builtin_entrant",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 from rich import box
 from rich.table import Table
@@ -55,3 +56,71 @@ def leaderboard_table(summary: pd.DataFrame, title: str) -> Table:
         table.caption = PRIVILEGED_NOTE
         table.caption_justify = "left"
     return table
+
+
+def _colour(x: float, lo: float, hi: float) -> str:
+    """Red (worst) to yellow to green (best), for a value within [lo, hi]."""
+    t = 0.5 if hi <= lo else (x - lo) / (hi - lo)
+    r, g = (255, int(510 * t)) if t < 0.5 else (int(510 * (1 - t)), 255)
+    return f"#{r:02x}{g:02x}40"
+
+
+def matrix_table(reward: pd.DataFrame, kills: pd.DataFrame, title: str) -> Table:
+    """Mover (rows) x shooter (columns): mean reward and kill rate, coloured; the best cell
+    of each row is marked ``<`` and of each column ``^``."""
+    table = Table(title=title, title_justify="left", header_style="bold", box=box.SIMPLE_HEAD,
+                  caption="rows: mover · columns: shooter · cell: mean reward, kill rate · "
+                  "< best in its row · ^ best in its column", caption_justify="left")
+    table.add_column("mover \\ shooter", style="bold")
+    for col in reward.columns:
+        table.add_column(str(col), justify="right")
+    finite = reward.stack().dropna()
+    lo, hi = (float(finite.min()), float(finite.max())) if len(finite) else (0.0, 1.0)
+    row_best = reward.idxmax(axis=1)
+    col_best = reward.idxmax(axis=0)
+    for mover in reward.index:
+        cells = []
+        for shooter in reward.columns:
+            v = reward.loc[mover, shooter]
+            if pd.isna(v):
+                cells.append("–")
+                continue
+            marks = ("<" if row_best[mover] == shooter else " ") + (
+                "^" if col_best[shooter] == mover else " ")
+            k = kills.loc[mover, shooter]
+            cells.append(f"[{_colour(v, lo, hi)}]{v:6.1f} {100 * k:3.0f}%[/]{marks}")
+        table.add_row(str(mover), *cells)
+    return table
+
+
+def matrix_png(reward: pd.DataFrame, kills: pd.DataFrame, path, title: str) -> None:
+    """The cross-play matrix as a heatmap picture, best of each row and column marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    values = reward.to_numpy(dtype=float)
+    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * values.shape[1], 1.2 + 0.8 * values.shape[0]),
+                           dpi=120)
+    im = ax.imshow(values, cmap="RdYlGn", aspect="auto")
+    ax.set_xticks(range(values.shape[1]), [str(c) for c in reward.columns])
+    ax.set_yticks(range(values.shape[0]), [str(i) for i in reward.index])
+    ax.set_xlabel("shooter")
+    ax.set_ylabel("mover")
+    row_best = reward.idxmax(axis=1)
+    col_best = reward.idxmax(axis=0)
+    for i, mover in enumerate(reward.index):
+        for j, shooter in enumerate(reward.columns):
+            v = values[i, j]
+            if np.isnan(v):
+                continue
+            marks = ("<" if row_best[mover] == shooter else "") + (
+                "^" if col_best[shooter] == mover else "")
+            ax.text(j, i, f"{v:.1f}{marks}\n{100 * kills.loc[mover, shooter]:.0f}% kills",
+                    ha="center", va="center", fontsize=8)
+    fig.colorbar(im, ax=ax, label="mean reward")
+    ax.set_title(title + "\n< best in row, ^ best in column", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
