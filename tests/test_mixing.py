@@ -1,12 +1,12 @@
 import pandas as pd
 import pytest
+from conftest import run_cli
 
 from arena.entrants import EntrantError
 from arena.mixing import all_mixes, candidates, discover, matrix, mix_entrant, resolve
 from arena.store import VOLATILE
 from arena.testing import write_linear_policy
 from arena.tournament import run_tournament
-from conftest import run_cli
 
 
 @pytest.fixture
