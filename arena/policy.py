@@ -31,6 +31,26 @@ STANDARD_DOMAINS = ("", "ai.onnx")
 _ALGO = re.compile(r"^[a-z][a-z0-9_-]{0,31}$")
 
 
+def contract_metadata(role: str, algo: str, output: str, frame_skip: int,
+                      obs: ObservationSpec | None = None) -> dict[str, str]:
+    """The metadata contract 1 requires, plus the observation declarations of ``obs``."""
+    meta = {
+        "arena.contract": CONTRACT_VERSION,
+        "arena.role": role,
+        "arena.algo": algo,
+        "arena.output": output,
+        "arena.frame_skip": str(frame_skip),
+    }
+    if obs is not None:
+        meta.update({
+            "arena.screen": f"{obs.screen[0]}x{obs.screen[1]}",
+            "arena.crop": ",".join(map(str, obs.crop)),
+            "arena.stack_start": obs.stack_start,
+            "arena.frames": obs.frames,
+        })
+    return meta
+
+
 class ContractError(ValueError):
     """A policy file that breaks the contract; the message names the file and the fault."""
 

@@ -9,6 +9,7 @@ import onnx
 from onnx import TensorProto, helper, numpy_helper
 
 from arena.actions import ROLE_ACTIONS
+from arena.policy import contract_metadata
 
 
 def linear_policy_model(
@@ -50,13 +51,7 @@ def linear_policy_model(
     )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
     model.ir_version = 8
-    meta = {
-        "arena.contract": "1",
-        "arena.role": role,
-        "arena.algo": algo,
-        "arena.output": output,
-        "arena.frame_skip": str(frame_skip),
-    }
+    meta = contract_metadata(role, algo, output, frame_skip)
     meta.update(metadata or {})
     for key in drop:
         meta.pop(key, None)

@@ -17,6 +17,7 @@ from onnx import TensorProto, helper, numpy_helper
 from torch import nn
 
 from arena.observation import ObservationSpec
+from arena.policy import contract_metadata
 from training.networks import PaperNet
 
 OPSET = 17
@@ -74,19 +75,11 @@ def export_policy(net: PaperNet, path: Path | str, *, role: str, algo: str, outp
                   config: dict | None = None, scenario: str = "basic") -> Path:
     """Write ``net`` as a contract-1 policy file with full metadata; returns the path."""
     model = network_model(net, output)
-    meta = {
-        "arena.contract": "1",
-        "arena.role": role,
-        "arena.algo": algo,
-        "arena.output": output,
-        "arena.frame_skip": str(frame_skip),
-        "arena.screen": f"{obs.screen[0]}x{obs.screen[1]}",
-        "arena.crop": ",".join(map(str, obs.crop)),
-        "arena.stack_start": obs.stack_start,
-        "arena.frames": obs.frames,
+    meta = contract_metadata(role, algo, output, frame_skip, obs)
+    meta.update({
         "arena.scenario": scenario,
         "arena.created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }
+    })
     if train_seed is not None:
         meta["arena.train_seed"] = str(train_seed)
     if train_steps is not None:

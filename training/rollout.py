@@ -7,7 +7,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from arena.actions import joint_action, split_action
+from arena.actions import split_action
 from arena.env import ArenaEnv
 from arena.observation import ObservationSpec
 
@@ -104,10 +104,3 @@ def collect_rollout(envs: VecEnv, agents: Sequence[Actor], n_steps: int) -> Roll
             rewards[k][t] = agent_reward(parts, agent.reward_parts)
     return Rollout(obs, actions, logprobs, rewards, terminated, truncated, envs.obs.copy())
 
-
-def joint_of(agents: Sequence[Actor], actions: list[int]) -> int:
-    """One joint action from the agents' actions at one step."""
-    if len(agents) == 1:
-        return int(actions[0])
-    by_role = {a.role: x for a, x in zip(agents, actions, strict=True)}
-    return joint_action(int(by_role["mover"]), int(by_role["shooter"]))
