@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 import vizdoom as vzd
@@ -50,6 +52,8 @@ class Engine:
         self.screen_size = screen
         game = vzd.DoomGame()
         game.load_config(str(scenario.config_path))
+        # The engine writes its settings file here instead of the user's working directory.
+        game.set_doom_config_path(str(Path(tempfile.gettempdir()) / "arena-vizdoom.ini"))
         game.set_window_visible(False)
         game.set_mode(vzd.Mode.PLAYER)
         game.set_screen_resolution(screen_resolution(*screen))

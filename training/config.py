@@ -26,7 +26,7 @@ class TrainConfig:
     gamma: float = doc(0.98, "discount of the critic target and the advantages (paper 0.98)")
     gae_lambda: float = doc(0.95, "GAE lambda (paper 0.95)")
     clip: float = doc(0.2, "PPO clip range epsilon (paper 0.2)")
-    entropy: float = doc(0.01, "entropy bonus coefficient")
+    entropy: float = doc(0.005, "entropy bonus coefficient")
     max_grad_norm: float = doc(0.5, "gradient norm clip")
     reward_scale: float = doc(0.01, "rewards are multiplied by this for learning")
     frame_skip: int = doc(4, "tics each decision is held")
