@@ -87,7 +87,9 @@ class Worker:
             data = read_policy_bytes(info.path)
             if hashlib.sha256(data).hexdigest() != info.sha256:
                 raise ContractError(info.path, "the file changed while the run was going")
-            self._policies[info.sha256] = load_policy(info.path, data)
+            # These are the very bytes the driver admitted by the contract (same hash), so
+            # the worker opens them without parsing them again (and without importing onnx).
+            self._policies[info.sha256] = Policy(info, data)
         return self._policies[info.sha256]
 
     def engine(self, spec: EntrantSpec, objects: bool) -> Engine:

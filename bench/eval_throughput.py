@@ -65,6 +65,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("files", nargs="*")
     parser.add_argument("--games", type=int, default=100)
+    parser.add_argument("--scaling-games", type=int, default=1000,
+                        help="games per entrant for the 1 vs 2 worker comparison")
     parser.add_argument("--seed", type=int, default=100_000)
     args = parser.parse_args()
     files = args.files or sorted(glob.glob("policies/*.onnx"))
@@ -74,7 +76,8 @@ def main() -> None:
         print("no policies given or shipped: using a random-weight linear policy")
     specs = entrants_from_policies(policy_infos(files))
     scenario = load_scenario("basic")
-    os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    all_cores = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(all_cores)})  # (a)-(c) on one pinned core, as a worker runs
 
     t0 = time.perf_counter()
     worker = Worker(specs, scenario, args.seed, False)
@@ -123,13 +126,15 @@ def main() -> None:
         print(f"{spec.name:<14}{steps:>7}{steps / t_engine:>13.0f}{steps / t_infer:>12.0f}"
               f"{e2e:>10.0f}{args.games / t_e2e:>13.1f}{eff:>12.3f}")
     worker.close()
+    os.sched_setaffinity(0, all_cores)
 
     rates = {}
     for workers in (1, 2):
         t = time.perf_counter()
-        play_games(specs, args.games, args.seed, workers=workers)
-        rates[workers] = len(specs) * args.games / (time.perf_counter() - t)
-    print(f"games/s over all entrants (start-up included): 1 worker {rates[1]:.1f}, "
+        play_games(specs, args.scaling_games, args.seed, workers=workers)
+        rates[workers] = len(specs) * args.scaling_games / (time.perf_counter() - t)
+    print(f"games/s over {args.scaling_games} games per entrant (start-up included): "
+          f"1 worker {rates[1]:.1f}, "
           f"2 workers {rates[2]:.1f}, scaling {rates[2] / rates[1]:.2f}x")
 
     queue = mp.get_context("spawn").Queue()
