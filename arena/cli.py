@@ -46,14 +46,14 @@ EntrantFilter = Annotated[str | None, typer.Option("--entrant", help="Only this 
 
 
 def _summary_tables(df, title: str) -> list[Table]:
-    from arena.stats import summarise
+    from arena.stats import compare, summarise
     from arena.table import leaderboard_table
 
     tables = []
     for (scenario, mode), rows in df.groupby(["scenario", "action_mode"], sort=True):
         runs = rows["run_id"].nunique()
         head = f"{title} · {scenario} · {mode} · {runs} run{'s' if runs != 1 else ''}"
-        tables.append(leaderboard_table(summarise(rows), head))
+        tables.append(leaderboard_table(summarise(rows), head, compare(rows)))
     return tables
 
 

@@ -15,8 +15,14 @@ def _num(x: float, digits: int = 1) -> str:
     return "–" if pd.isna(x) else f"{x:.{digits}f}"
 
 
-def leaderboard_table(summary: pd.DataFrame, title: str) -> Table:
-    """The per-entrant table: rank, games, mean ± std, 95% CI, median, kills, steps, ammo."""
+SIGNIFICANCE_NOTE = ("vs leader: mean difference on the same games \\[paired bootstrap 95% CI]; "
+                     "≈ not significantly different (CI holds 0 or Wilcoxon p ≥ 0.05)")
+
+
+def leaderboard_table(summary: pd.DataFrame, title: str,
+                      comparison: pd.DataFrame | None = None) -> Table:
+    """The per-entrant table: rank, games, mean ± std, 95% CI, median, kills, steps, ammo,
+    and with ``comparison`` (``stats.compare``) the paired difference to the leader."""
     table = Table(title=title, title_justify="left", header_style="bold", box=box.SIMPLE_HEAD,
                   pad_edge=False, padding=(0, 1), collapse_padding=True)
     table.add_column("#", justify="right")
@@ -29,6 +35,10 @@ def leaderboard_table(summary: pd.DataFrame, title: str) -> Table:
     table.add_column("steps", justify="right")
     table.add_column("shots", justify="right")
     table.add_column("ammo", justify="right")
+    vs = {} if comparison is None else comparison.set_index("entrant").to_dict("index")
+    if vs:
+        table.add_column("vs leader", justify="right", no_wrap=True)
+        table.add_column("p", justify="right")
     privileged = False
     for row in summary.itertuples():
         style = None
@@ -39,6 +49,17 @@ def leaderboard_table(summary: pd.DataFrame, title: str) -> Table:
             style = "dim italic"
         elif row.kind == "builtin":
             style = "dim"
+        extra = []
+        if vs:
+            c = vs.get(row.entrant)
+            if c is None:
+                extra = ["–", "–"]
+            elif c["leader"]:
+                extra = ["leader", ""]
+            else:
+                mark = "" if c["significant"] else "≈ "
+                extra = [f"{mark}{c['diff']:+.1f} [{c['diff_low']:+.1f}, {c['diff_high']:+.1f}]"
+                         .replace("[", "\\[", 1), f"{c['p']:.3f}"]
         table.add_row(
             str(row.rank),
             name,
@@ -50,10 +71,12 @@ def leaderboard_table(summary: pd.DataFrame, title: str) -> Table:
             _num(row.steps),
             _num(row.shots, 2),
             _num(row.ammo_left),
+            *extra,
             style=style,
         )
-    if privileged:
-        table.caption = PRIVILEGED_NOTE
+    notes = ([PRIVILEGED_NOTE] if privileged else []) + ([SIGNIFICANCE_NOTE] if vs else [])
+    if notes:
+        table.caption = "\n".join(notes)
         table.caption_justify = "left"
     return table
 

@@ -42,3 +42,70 @@ def test_summarise_by_hand():
     assert s.loc["b", "std"] == 0.0
     assert s["rank"].tolist() == [1, 2, 3]
     assert bool(s.loc["o", "privileged"])
+
+
+def test_wilcoxon_by_hand_and_tie_rule():
+    from arena.stats import wilcoxon_p
+
+    # d = 1..5, all positive: W+ = 15, mean 7.5, var 5*6*11/24 = 13.75, z = 2.0226.
+    assert wilcoxon_p([1, 2, 3, 4, 5], [0] * 5) == pytest.approx(0.043114, abs=1e-5)
+    # Zeros dropped; |d| = 1, 1, 2, 3, 2 -> ranks 1.5, 1.5, 3.5, 5, 3.5; W+ = 10 of n = 5;
+    # tie correction (2^3-2 + 2^3-2) / 48 = 0.25 -> var 13.5, z = 2.5 / sqrt(13.5).
+    import math
+
+    expected = math.erfc((10 - 7.5) / math.sqrt(13.5) / math.sqrt(2))
+    assert wilcoxon_p([1, 1, 2, -3, 0, 2], [0] * 6) == pytest.approx(expected)
+    assert wilcoxon_p([5, 5, 5], [5, 5, 5]) == 1.0  # all ties: nothing to test
+    assert wilcoxon_p([1, 2], [2, 1]) == 1.0  # balanced
+
+
+def test_paired_difference_and_win_tie_loss():
+    from arena.stats import paired_difference, win_tie_loss
+
+    a, b = [10, 12, 8, 9], [9, 12, 10, 9]
+    diff, lo, hi = paired_difference(a, b)
+    assert diff == pytest.approx(-0.25) and lo <= diff <= hi
+    assert win_tie_loss(a, b) == (1, 2, 1)
+    assert paired_difference([3, 4], [3, 4]) == (0.0, 0.0, 0.0)  # identical entrants
+
+
+def test_iqm_by_hand():
+    from arena.stats import iqm, iqm_ci
+
+    assert iqm([1, 2, 3, 4, 100, -50, 5, 6]) == pytest.approx(3.5)  # drop 2 each end
+    assert iqm([7, 7, 7]) == 7.0
+    assert iqm_ci([7] * 10) == (7.0, 7.0)
+
+
+def _rows(rewards: dict[str, list[float]], privileged=()):
+    out = []
+    for entrant, values in rewards.items():
+        for game, r in enumerate(values):
+            out.append({"entrant": entrant, "scenario": "basic", "seed": 100 + game,
+                        "reward": r, "privileged": entrant in privileged})
+    return pd.DataFrame(out)
+
+
+def test_compare_against_leader_and_oracle():
+    from arena.stats import compare
+
+    rows = _rows({
+        "oracle": [90, 90, 90, 90, 90, 90, 90, 90],
+        "best": [80, 82, 81, 83, 80, 82, 81, 83],
+        "twin": [80, 82, 81, 83, 80, 82, 81, 83],
+        "worse": [60, 61, 62, 60, 61, 62, 60, 61],
+    }, privileged={"oracle"})
+    c = compare(rows).set_index("entrant")
+    assert c["leader"].sum() == 1 and bool(c.loc["best", "leader"])  # oracle is not leader
+    assert not c.loc["twin", "significant"] and c.loc["twin", "p"] == 1.0
+    assert c.loc["twin", "ties"] == 8
+    assert bool(c.loc["worse", "significant"]) and c.loc["worse", "diff"] < 0
+    assert c.loc["worse", "losses"] == 8
+    assert c.loc["best", "oracle_gap"] == pytest.approx(90 - 81.5)
+
+
+def test_compare_pairs_only_shared_games():
+    from arena.stats import compare
+
+    rows = _rows({"a": [1, 2, 3], "b": [1, 2]})
+    assert compare(rows)["paired_games"].tolist() == [2, 2]
