@@ -53,7 +53,8 @@ def _summary_tables(df, title: str) -> list[Table]:
     for (scenario, mode), rows in df.groupby(["scenario", "action_mode"], sort=True):
         runs = rows["run_id"].nunique()
         head = f"{title} · {scenario} · {mode} · {runs} run{'s' if runs != 1 else ''}"
-        tables.append(leaderboard_table(summarise(rows), head, compare(rows)))
+        comparison = compare(rows) if rows["entrant"].nunique() > 1 else None
+        tables.append(leaderboard_table(summarise(rows), head, comparison))
     return tables
 
 
@@ -190,6 +191,37 @@ def mix(
     if png is not None:
         matrix_png(reward, kills, png, title)
         err.print(f"heatmap written to {png}")
+
+
+@app.command()
+def record(
+    entrant: Annotated[str, typer.Argument(
+        help="Who plays: an entrant of --policies (mappo, ppo, ...), MOVER+SHOOTER, a "
+        "joint .onnx file, random or oracle.", show_default=False)],
+    out: Annotated[Path, typer.Option(help="The animation, a .gif.", show_default=False)],
+    seed: Annotated[int, typer.Option(help="Engine seed of the episode (game i of a run "
+                                      "with base seed S is S + i).")] = DEFAULT_SEED,
+    policies: PolicyDir = Path("policies"),
+    stochastic: Annotated[bool, typer.Option("--stochastic", help="Sample actions.")] = False,
+) -> None:
+    """Record one game as a GIF with each step's action overlaid, and a PNG strip of frames
+    along the game marking when it moved, shot and hit (written as OUT_strip.png)."""
+    from arena.mixing import find_entrant
+    from arena.recording import record_game, write_gif, write_strip
+
+    if out.suffix.lower() != ".gif":
+        _fail(f"{out}: recordings are written as .gif")
+    if not 0 <= seed <= MAX_SEED:
+        _fail(f"--seed must be from 0 to {MAX_SEED}, got {seed}")
+    spec = find_entrant(entrant, policies)
+    steps, rec = record_game(spec, seed, stochastic=stochastic)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_gif(steps, out)
+    strip = out.with_name(f"{out.stem}_strip.png")
+    write_strip(steps, strip, f"{spec.display_name}, seed {seed}: reward {rec.reward:+.0f}, "
+                f"{rec.steps} steps, {rec.shots} shots, {'kill' if rec.killed else 'no kill'}")
+    err.print(f"{spec.display_name}, seed {seed}: reward {rec.reward:+.0f} in {rec.steps} "
+              f"steps; wrote {out} ({len(steps)} frames) and {strip}")
 
 
 @app.command(name="list")

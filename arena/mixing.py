@@ -148,3 +148,26 @@ def card_score(folder: Path, algo: str) -> float | None:
         return None
     match = _CARD_SCORE.search(card.read_text(errors="replace"))
     return float(match.group(1)) if match else None
+
+
+def find_entrant(name: str, folder: Path | str = "policies",
+                 scenario: str = "basic") -> EntrantSpec:
+    """The entrant called ``name``: a built-in, ``MOVER+SHOOTER`` (a mix), a joint policy's
+    path, or an entrant the folder's files make (a joint file's stem, a pair's algo)."""
+    from arena.entrants import builtin_entrant, entrants_from_policies
+
+    if name in BUILTINS:
+        return builtin_entrant(name, load_scenario(scenario).frame_skip)
+    infos = discover(folder).infos
+    if "+" in name:
+        mover, _, shooter = name.partition("+")
+        return mix_entrant(resolve(mover, "mover", infos), resolve(shooter, "shooter", infos),
+                           scenario)
+    if Path(name).suffix == ".onnx":
+        return entrants_from_policies([load_policy(name).info])[0]
+    entrants = {e.name: e for e in entrants_from_policies(infos)}
+    if name not in entrants:
+        known = ", ".join(sorted([*entrants, *BUILTINS]))
+        raise EntrantError(f"no entrant called {name!r} in {folder} (known: {known}; or "
+                           "MOVER+SHOOTER for a mix)")
+    return entrants[name]
