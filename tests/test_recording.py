@@ -1,8 +1,8 @@
+from conftest import run_cli
 from PIL import Image
 
 from arena.entrants import builtin_entrant
 from arena.recording import record_game, write_gif, write_strip
-from conftest import run_cli
 
 
 def test_recording_has_one_frame_per_step(tmp_path):
