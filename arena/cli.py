@@ -224,6 +224,28 @@ def record(
               f"steps; wrote {out} ({len(steps)} frames) and {strip}")
 
 
+@app.command()
+def report(
+    out: Annotated[Path, typer.Option(help="Folder of the report (index.html).")] = Path(
+        "report"),
+    leaderboard: LeaderboardDir = Path("leaderboard"),
+    policies: PolicyDir = Path("policies"),
+    scenario: ScenarioFilter = None,
+    run: RunFilter = None,
+) -> None:
+    """One self-contained HTML page of what is stored: table, CIs, distributions, steps and
+    ammo, cross-play heatmap, training curves, and our figures beside the paper's."""
+    from arena.report import build_report
+    from arena.store import load_leaderboard
+
+    if not leaderboard.exists():
+        _fail(f"{leaderboard}: no such leaderboard (run 'arena run' first)")
+    rows = load_leaderboard(leaderboard, scenario=scenario, run=run)
+    if rows.empty:
+        _fail(f"{leaderboard}: no stored games match")
+    err.print(f"report written to {build_report(rows, policies, out)}")
+
+
 @app.command(name="list")
 def list_policies(policies: PolicyDir = Path("policies")) -> None:
     """Every policy file in the folder: role, algorithm, frame skip, observation, card score."""
