@@ -1,10 +1,11 @@
 import base64
 import re
 
+from conftest import run_cli
+
 from arena import load_leaderboard
 from arena.report import build_report
 from arena.tournament import build_entrants, run_tournament
-from conftest import run_cli
 
 
 def test_report_of_a_small_real_run_has_every_section(tmp_path, policies):
