@@ -12,13 +12,18 @@ BOOTSTRAP_SEED = 0
 
 
 def bootstrap_ci(values, confidence: float = 0.95, samples: int = BOOTSTRAP_SAMPLES,
-                 seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean; (nan, nan) for no values."""
+                 seed: int = BOOTSTRAP_SEED, statistic=None) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean (or of ``statistic``, a function of one
+    resample); (nan, nan) for no values."""
     x = np.asarray(values, dtype=np.float64)
     if x.size == 0:
         return (float("nan"), float("nan"))
     rng = np.random.default_rng(seed)
-    means = x[rng.integers(0, x.size, size=(samples, x.size))].mean(axis=1)
+    resamples = x[rng.integers(0, x.size, size=(samples, x.size))]
+    if statistic is None:
+        means = resamples.mean(axis=1)
+    else:
+        means = np.array([statistic(r) for r in resamples])
     alpha = (1.0 - confidence) / 2.0
     lo, hi = np.quantile(means, [alpha, 1.0 - alpha])
     return (float(lo), float(hi))
@@ -121,14 +126,7 @@ def iqm(values) -> float:
 def iqm_ci(values, confidence: float = 0.95, samples: int = BOOTSTRAP_SAMPLES,
            seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
     """Percentile bootstrap interval of the IQM."""
-    x = np.asarray(values, dtype=np.float64)
-    if x.size == 0:
-        return (float("nan"), float("nan"))
-    rng = np.random.default_rng(seed)
-    stats = [iqm(x[rng.integers(0, x.size, x.size)]) for _ in range(samples)]
-    alpha = (1.0 - confidence) / 2.0
-    lo, hi = np.quantile(stats, [alpha, 1.0 - alpha])
-    return (float(lo), float(hi))
+    return bootstrap_ci(values, confidence, samples, seed, statistic=iqm)
 
 
 def paired_games(rows: pd.DataFrame) -> pd.DataFrame:
