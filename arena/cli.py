@@ -198,25 +198,26 @@ def record(
     entrant: Annotated[str, typer.Argument(
         help="Who plays: an entrant of --policies (mappo, ppo, ...), MOVER+SHOOTER, a "
         "joint .onnx file, random or oracle.", show_default=False)],
-    out: Annotated[Path, typer.Option(help="The animation, a .gif.", show_default=False)],
+    out: Annotated[Path, typer.Option(help="The animation, .gif or .mp4.",
+                                      show_default=False)],
     seed: Annotated[int, typer.Option(help="Engine seed of the episode (game i of a run "
                                       "with base seed S is S + i).")] = DEFAULT_SEED,
     policies: PolicyDir = Path("policies"),
     stochastic: Annotated[bool, typer.Option("--stochastic", help="Sample actions.")] = False,
 ) -> None:
-    """Record one game as a GIF with each step's action overlaid, and a PNG strip of frames
+    """Record one game as a GIF or MP4 with each step's action overlaid, and a PNG strip of frames
     along the game marking when it moved, shot and hit (written as OUT_strip.png)."""
     from arena.mixing import find_entrant
-    from arena.recording import record_game, write_gif, write_strip
+    from arena.recording import WRITERS, record_game, write_strip
 
-    if out.suffix.lower() != ".gif":
-        _fail(f"{out}: recordings are written as .gif")
+    if out.suffix.lower() not in WRITERS:
+        _fail(f"{out}: recordings are written as {' or '.join(WRITERS)}")
     if not 0 <= seed <= MAX_SEED:
         _fail(f"--seed must be from 0 to {MAX_SEED}, got {seed}")
     spec = find_entrant(entrant, policies)
     steps, rec = record_game(spec, seed, stochastic=stochastic)
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_gif(steps, out)
+    WRITERS[out.suffix.lower()](steps, out)
     strip = out.with_name(f"{out.stem}_strip.png")
     write_strip(steps, strip, f"{spec.display_name}, seed {seed}: reward {rec.reward:+.0f}, "
                 f"{rec.steps} steps, {rec.shots} shots, {'kill' if rec.killed else 'no kill'}")

@@ -69,15 +69,34 @@ def _frame(step: Step, index: int, total: float) -> Image.Image:
     return img
 
 
-def write_gif(steps: list[Step], path: Path | str, ms_per_step: int = 140) -> Path:
-    """An animated GIF, one frame per decision step, the action and running reward on top."""
+def _frames(steps: list[Step]) -> list[Image.Image]:
     total, frames = 0.0, []
     for i, step in enumerate(steps):
         total += step.reward
         frames.append(_frame(step, i, total))
+    return frames
+
+
+def write_gif(steps: list[Step], path: Path | str, ms_per_step: int = 140) -> Path:
+    """An animated GIF, one frame per decision step, the action and running reward on top."""
+    frames = _frames(steps)
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=ms_per_step,
                    loop=0)
     return Path(path)
+
+
+def write_mp4(steps: list[Step], path: Path | str, fps: float = 7.0) -> Path:
+    """The same animation as an H.264 MP4 (imageio with its bundled ffmpeg)."""
+    import imageio.v2 as imageio
+
+    with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=8,
+                            ffmpeg_log_level="error") as writer:
+        for frame in _frames(steps):
+            writer.append_data(np.asarray(frame))
+    return Path(path)
+
+
+WRITERS = {".gif": write_gif, ".mp4": write_mp4}
 
 
 def write_strip(steps: list[Step], path: Path | str, title: str, most: int = 8) -> Path:
