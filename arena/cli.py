@@ -46,8 +46,8 @@ EntrantFilter = Annotated[str | None, typer.Option("--entrant", help="Only this 
 
 
 def _summary_tables(df, title: str) -> list[Table]:
-    from arena.stats import compare, summarise
-    from arena.table import leaderboard_table
+    from arena.stats import by_algorithm, compare, summarise
+    from arena.table import algorithm_table, leaderboard_table
 
     tables = []
     for (scenario, mode), rows in df.groupby(["scenario", "action_mode"], sort=True):
@@ -55,6 +55,9 @@ def _summary_tables(df, title: str) -> list[Table]:
         head = f"{title} · {scenario} · {mode} · {runs} run{'s' if runs != 1 else ''}"
         comparison = compare(rows) if rows["entrant"].nunique() > 1 else None
         tables.append(leaderboard_table(summarise(rows), head, comparison))
+        seeds = by_algorithm(rows)
+        if not seeds.empty:
+            tables.append(algorithm_table(seeds, f"{head} · algorithms across training seeds"))
     return tables
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from arena.mixing import matrix
-from arena.stats import compare, summarise
+from arena.stats import by_algorithm, compare, summarise
 
 # The paper's figures (PAPER.md): Fig. A2 mean and std over its 100 games; Table 3 one game.
 PAPER = {
@@ -154,6 +154,11 @@ def build_report(rows: pd.DataFrame, policies: Path | str, out: Path | str) -> P
         sections.append(("Leaderboard", f"<p>{main['run_id'].nunique()} run(s), scenario "
                          f"{html.escape(scenario)}, greedy actions. {LEGEND}</p>"
                          + _table(table)))
+        seeds = by_algorithm(main)
+        if not seeds.empty:
+            sections.append(("Across training seeds", "<p>Algorithms with several files "
+                             "(training seeds): the interval covers seeds and games "
+                             "(two-level bootstrap).</p>" + _table(seeds)))
         order = list(summary["entrant"])
         sections.append(("Mean reward with 95% CI", _img(_bars(summary), "mean reward")))
         sections.append(("Reward per game", _img(_distributions(main, order), "rewards")))

@@ -170,3 +170,44 @@ def compare(rows: pd.DataFrame, alpha: float = 0.05) -> pd.DataFrame:
             "oracle_gap": float((games[oracle] - games[entrant]).mean()) if oracle else np.nan,
         })
     return pd.DataFrame(out)[columns]
+
+
+def seeds_bootstrap_ci(per_seed: list, confidence: float = 0.95,
+                       samples: int = BOOTSTRAP_SAMPLES,
+                       seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
+    """Interval of an algorithm's mean reward that covers training seeds as well as games:
+    each bootstrap sample draws the seeds (files) with replacement, then each drawn seed's
+    games with replacement (a two-level bootstrap, as rliable resamples runs)."""
+    groups = [np.asarray(g, dtype=np.float64) for g in per_seed if len(g)]
+    if not groups:
+        return (float("nan"), float("nan"))
+    rng = np.random.default_rng(seed)
+    stats = np.empty(samples)
+    for k in range(samples):
+        picks = rng.integers(0, len(groups), len(groups))
+        stats[k] = np.mean([groups[i][rng.integers(0, groups[i].size, groups[i].size)].mean()
+                            for i in picks])
+    alpha = (1.0 - confidence) / 2.0
+    lo, hi = np.quantile(stats, [alpha, 1.0 - alpha])
+    return (float(lo), float(hi))
+
+
+def by_algorithm(rows: pd.DataFrame) -> pd.DataFrame:
+    """One line per algorithm that several entrants (files: training seeds) share, with the
+    mean of the seeds' means and an interval over seeds and games. Empty when every
+    algorithm has one entrant."""
+    columns = ["algorithm", "seeds", "games", "mean", "ci_low", "ci_high", "seed_means"]
+    algo = rows["mover_algo"].where(rows["mover_algo"] == rows["shooter_algo"],
+                                    rows["mover_algo"] + "+" + rows["shooter_algo"])
+    out = []
+    for (name, kind), g in rows.assign(algorithm=algo).groupby(["algorithm", "kind"]):
+        entrants = list(g.groupby("entrant")["reward"])
+        if len(entrants) < 2 or kind == "builtin":
+            continue
+        groups = [v.to_numpy() for _, v in entrants]
+        lo, hi = seeds_bootstrap_ci(groups)
+        out.append({"algorithm": name, "seeds": len(groups), "games": len(g),
+                    "mean": float(np.mean([x.mean() for x in groups])), "ci_low": lo,
+                    "ci_high": hi,
+                    "seed_means": ", ".join(f"{x.mean():.1f}" for x in groups)})
+    return pd.DataFrame(out, columns=columns)

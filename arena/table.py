@@ -147,3 +147,17 @@ def matrix_png(reward: pd.DataFrame, kills: pd.DataFrame, path, title: str) -> N
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def algorithm_table(by_algo: pd.DataFrame, title: str) -> Table:
+    """Algorithms with several training seeds: mean of seed means, interval over seeds and
+    games (``stats.by_algorithm``)."""
+    table = Table(title=title, title_justify="left", header_style="bold", box=box.SIMPLE_HEAD,
+                  caption="95% CI from a two-level bootstrap: seeds, then games",
+                  caption_justify="left")
+    for col in ("algorithm", "seeds", "games", "mean", "95% CI", "seed means"):
+        table.add_column(col, justify="left" if col in ("algorithm", "seed means") else "right")
+    for r in by_algo.itertuples():
+        table.add_row(r.algorithm, str(r.seeds), str(r.games), f"{r.mean:.1f}",
+                      f"\\[{r.ci_low:.1f}, {r.ci_high:.1f}]", r.seed_means)
+    return table

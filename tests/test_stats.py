@@ -109,3 +109,24 @@ def test_compare_pairs_only_shared_games():
 
     rows = _rows({"a": [1, 2, 3], "b": [1, 2]})
     assert compare(rows)["paired_games"].tolist() == [2, 2]
+
+
+def test_intervals_over_training_seeds():
+    from arena.stats import by_algorithm, seeds_bootstrap_ci
+
+    # Two seeds that each play perfectly consistently but differ: the game-only interval of
+    # either is a point; the interval over seeds spans both.
+    assert seeds_bootstrap_ci([[70.0] * 10, [80.0] * 10]) == pytest.approx((70.0, 80.0))
+    assert seeds_bootstrap_ci([[75.0] * 5]) == (75.0, 75.0)
+    rows = pd.DataFrame({
+        "entrant": ["ppo_s0"] * 3 + ["ppo_s1"] * 3 + ["solo"] * 3,
+        "kind": ["joint"] * 9,
+        "mover_algo": ["ppo"] * 6 + ["dqn"] * 3,
+        "shooter_algo": ["ppo"] * 6 + ["dqn"] * 3,
+        "reward": [70.0, 70.0, 70.0, 80.0, 80.0, 80.0, 1.0, 2.0, 3.0],
+    })
+    table = by_algorithm(rows)
+    assert table["algorithm"].tolist() == ["ppo"]  # dqn has a single file
+    row = table.iloc[0]
+    assert (row["seeds"], row["games"], row["mean"]) == (2, 6, 75.0)
+    assert (row["ci_low"], row["ci_high"]) == pytest.approx((70.0, 80.0))
