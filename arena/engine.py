@@ -74,8 +74,7 @@ class Engine:
         self.tics = 0
         self.step_shots = 0
         self.step_kills = 0
-        self._ammo = self.ammo() if self.game.is_running() else self.scenario.ammo_start
-        self._kills = 0
+        self._ammo, self._kills = self.ammo(), self.kills()
 
     def new_episode(self, seed: int) -> np.ndarray:
         """Start the episode of ``seed`` (seeded immediately before it) and return its screen."""

@@ -107,12 +107,12 @@ def mix_entrant(mover: Half, shooter: Half, scenario: str = "basic") -> EntrantS
                        shooter_builtin=shooter.builtin, **kwargs)
 
 
-def all_mixes(infos: list[PolicyInfo], scenario: str = "basic",
-              builtins: tuple[str, ...] = ("random",)) -> tuple[list[EntrantSpec], list[str]]:
-    """Every mover against every shooter (files, joint marginals and ``builtins``), with the
-    reasons for pairs that cannot play together."""
+def all_mixes(infos: list[PolicyInfo],
+              scenario: str = "basic") -> tuple[list[EntrantSpec], list[str]]:
+    """Every mover against every shooter (files, joint marginals and ``random``; the
+    privileged oracle is left out), with the reasons for pairs that cannot play together."""
     def halves(role):
-        return [h for h in candidates(infos, role) if h.builtin is None or h.builtin in builtins]
+        return [h for h in candidates(infos, role) if h.builtin in (None, "random")]
 
     movers, shooters = halves("mover"), halves("shooter")
     for side in (movers, shooters):

@@ -107,7 +107,6 @@ def main() -> None:
             for a in actions:
                 engine.step(a, spec.frame_skip)
         t_engine = time.perf_counter() - t
-        screen = engine.new_episode(args.seed)
         engine.close()
 
         nets = [worker.policy(i) for i in {spec.mover.sha256: spec.mover,
@@ -119,7 +118,6 @@ def main() -> None:
             for n, o in zip(nets, obs, strict=True):
                 n(o)
         t_infer = time.perf_counter() - t
-        del screen
 
         e2e = steps / t_e2e
         eff = e2e * (t_engine + t_infer) / steps

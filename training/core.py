@@ -57,9 +57,7 @@ def export_agents(algo: str, agents, cfg: TrainConfig, directory: Path, *,
 def evaluate(paths: list[Path], cfg: TrainConfig) -> dict[str, float]:
     """The arena's own seeded games, greedy actions: mean reward, kill rate, steps, shots."""
     specs = entrants_from_policies(policy_infos(paths))
-    threads = torch.get_num_threads()
     results = play_games(specs, cfg.eval_games, cfg.eval_seed, workers=1)
-    torch.set_num_threads(threads)
     rec = [r.record for r in results]
     return {
         "eval_mean": float(np.mean([r.reward for r in rec])),

@@ -30,7 +30,6 @@ class VecEnv:
         self.envs = [ArenaEnv(scenario, obs=obs, frame_skip=frame_skip) for _ in range(n)]
         self.seeds = np.random.default_rng([seed, 0x5EED])
         self.obs = np.stack([self._reset(e) for e in self.envs])
-        self.returns = np.zeros(n)
         self.finished: list[dict] = []
 
     def _reset(self, env: ArenaEnv) -> np.ndarray:
@@ -43,15 +42,13 @@ class VecEnv:
         terminated = np.zeros(n, bool)
         truncated = np.zeros(n, bool)
         for k, env in enumerate(self.envs):
-            obs, reward, term, trunc, info = env.step((int(moves[k]), int(shots[k])))
+            obs, _, term, trunc, info = env.step((int(moves[k]), int(shots[k])))
             parts[k] = [info[p] for p in REWARD_PARTS]
-            self.returns[k] += reward
             terminated[k], truncated[k] = term, trunc
             if term or trunc:
                 record = info["record"]
                 self.finished.append({"reward": record.reward, "killed": record.killed,
                                       "steps": record.steps, "shots": record.shots})
-                self.returns[k] = 0.0
                 obs = self._reset(env)
             self.obs[k] = obs
         return parts, terminated, truncated
