@@ -371,7 +371,8 @@ def _config_fields() -> str:
 
 @app.command(epilog=_config_fields())
 def train(
-    algo: Annotated[str, typer.Argument(help="Algorithm: mappo or ppo.", show_default=False)],
+    algo: Annotated[str, typer.Argument(
+        help="Algorithm: mappo, ppo, a2c, maa2c, dqn, sac or maddpg.", show_default=False)],
     steps: Annotated[int | None, typer.Option(help="Environment steps (default: the "
                                               "preset's).", show_default=False)] = None,
     seed: Annotated[int | None, typer.Option(help="Training seed (default: the preset's).",

@@ -5,14 +5,14 @@ import pytest
 import torch
 
 from arena.policy import load_policy
-from training.config import PRESETS
+from training.config import TrainConfig
 from training.export import export_policy
 from training.networks import PaperNet
 
 
 @pytest.mark.parametrize("role, n", [("joint", 6), ("mover", 3), ("shooter", 2)])
 def test_torch_and_onnxruntime_agree(tmp_path, role, n):
-    cfg = PRESETS["fast"]
+    cfg = TrainConfig()
     torch.manual_seed(0)
     net = PaperNet(cfg.obs.shape, n)
     path = export_policy(net, tmp_path / f"p_{role}.onnx", role=role, algo="ppo",

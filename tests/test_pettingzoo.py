@@ -1,17 +1,17 @@
 from pettingzoo.test import parallel_api_test
 
-from training.config import PRESETS
+from training.config import TrainConfig
 from training.pettingzoo_env import MoverShooterEnv
 
 
 def test_parallel_api():
-    env = MoverShooterEnv(obs=PRESETS["fast"].obs)
+    env = MoverShooterEnv(obs=TrainConfig().obs)
     parallel_api_test(env, num_cycles=100)
     env.close()
 
 
 def test_each_agent_is_paid_its_own_part():
-    env = MoverShooterEnv(obs=PRESETS["fast"].obs)
+    env = MoverShooterEnv(obs=TrainConfig().obs)
     env.reset(seed=3)
     total = {"mover": 0.0, "shooter": 0.0}
     while env.agents:

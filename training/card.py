@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from training.config import ALGO_FIELDS
+
 MILESTONES = (75.0, 80.0, 82.0)
 
 
@@ -105,10 +107,11 @@ def card_text(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Pa
         f"{wall:.0f} s wall (evaluations included)",
         f"- machine: {machine()}",
         f"- config (also stored in each file as `arena.config`): frame skip {cfg.frame_skip}, "
-        f"observation {cfg.channels}x{cfg.height}x{cfg.width} from a {cfg.screen} screen "
-        f"cropped {cfg.crop}, {cfg.n_envs} envs x {cfg.rollout} steps per update, "
-        f"{cfg.epochs} epochs, minibatch {cfg.minibatch}, lr {cfg.lr:g} to {cfg.lr_end:g}, "
-        f"gamma {cfg.gamma}, lambda {cfg.gae_lambda}, clip {cfg.clip}, entropy {cfg.entropy}",
+        f"observation {cfg.channels}x{cfg.height}x{cfg.width} ({cfg.frames} frames) from a "
+        f"{cfg.screen} screen cropped {cfg.crop}, {cfg.n_envs} envs x {cfg.rollout} steps per "
+        f"update, lr {cfg.lr:g} to {cfg.lr_end:g}, gamma {cfg.gamma}, reward scale "
+        f"{cfg.reward_scale}, " + ", ".join(f"{k} {getattr(cfg, k)}"
+                                            for k in ALGO_FIELDS.get(algo, ())),
         "",
         "## How it scores",
         f"Evaluation: the arena's {cfg.eval_games} seeded games (base seed {cfg.eval_seed}, "

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from training.card import write_card
-from training.config import PRESETS, parse_overrides
+from training.config import parse_overrides, preset_config
 from training.core import ALGORITHMS, policy_paths, train
 
 
@@ -21,9 +21,7 @@ def run_training(algo: str, *, steps: int | None, seed: int | None, preset: str,
     """
     if algo not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {algo!r} (known: {', '.join(ALGORITHMS)})")
-    if preset not in PRESETS:
-        raise ValueError(f"unknown preset {preset!r} (known: {', '.join(PRESETS)})")
-    cfg = parse_overrides(PRESETS[preset], overrides)
+    cfg = parse_overrides(preset_config(preset, algo), overrides)
     if steps is not None:
         cfg = cfg.replace(steps=steps)
     if seed is not None:
