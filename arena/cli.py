@@ -61,6 +61,13 @@ def _summary_tables(df, title: str) -> list[Table]:
     return tables
 
 
+ResumeOpt = Annotated[str | None, typer.Option(
+    "--resume", help="Finish the interrupted run RUN_ID (the same command resumes the "
+    "latest matching one by itself).", show_default=False)]
+NewOpt = Annotated[bool, typer.Option(
+    "--new", help="Start a new run even if an interrupted one plays the same games.")]
+
+
 @app.command()
 def run(
     files: Annotated[list[str] | None, typer.Argument(
@@ -81,16 +88,52 @@ def run(
         "--builtins/--no-builtins", help="Add the built-ins random and oracle "
         "(privileged), which bound the table.")] = True,
     leaderboard: LeaderboardDir = Path("leaderboard"),
+    resume: ResumeOpt = None,
+    new: NewOpt = False,
 ) -> None:
-    """Play every entrant the FILES make on the same seeded games; store a run; print it."""
+    """Play every entrant the FILES make on the same seeded games; store a run; print it.
+
+    Finished games reach the leaderboard while the run goes: an interrupted run (Ctrl-C,
+    kill, power cut) keeps them, and the same command plays only the missing ones."""
     from arena.entrants import BUILTINS
     from arena.tournament import build_entrants
 
     workers = _check_run_options(games, seed, workers)
     specs = build_entrants(files or [], BUILTINS if builtins else (), scenario)
-    result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard)
+    result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard,
+                   _resume_mode(resume, new))
     for table in _summary_tables(result.rows, f"run {result.run_id}"):
         out.print(table)
+    _report_forfeits(result.rows)
+    _report_failures(result)
+
+
+def _resume_mode(resume: str | None, new: bool) -> str | bool:
+    if resume is not None and new:
+        _fail("--resume and --new exclude each other")
+    return resume if resume is not None else not new
+
+
+def _report_forfeits(rows) -> None:
+    """Entrants whose policy output NaN or inf: how many games they forfeited, and why."""
+    if "forfeit" not in rows:
+        return
+    forfeited = rows[rows["forfeit"].notna()]
+    for entrant, games in forfeited.groupby("entrant", sort=True):
+        err.print(f"warning: {entrant} forfeited {len(games)} of "
+                  f"{int((rows['entrant'] == entrant).sum())} games (it stood still for the "
+                  f"rest of each): {games['forfeit'].iloc[0]}", markup=False)
+
+
+def _report_failures(result) -> None:
+    """Games that could not be played (their worker or engine died on every attempt)."""
+    if not result.failures:
+        return
+    err.print(f"warning: {len(result.failures)} games could not be played and are not in the "
+              "leaderboard:", markup=False)
+    for f in result.failures:
+        err.print(f"  {result.specs[f.entrant].name} game {f.game} (seed {f.seed}): "
+                  f"{f.reason}", markup=False)
 
 
 def _check_run_options(games: int, seed: int, workers: int | None) -> int:
@@ -110,7 +153,7 @@ def _check_run_options(games: int, seed: int, workers: int | None) -> int:
     return workers
 
 
-def _play(specs, games, seed, scenario, workers, stochastic, leaderboard):
+def _play(specs, games, seed, scenario, workers, stochastic, leaderboard, resume=True):
     """Play and store a run with a progress bar; the RunResult."""
     from arena.tournament import run_tournament
 
@@ -128,8 +171,11 @@ def _play(specs, games, seed, scenario, workers, stochastic, leaderboard):
 
         result = run_tournament(specs, games, seed, scenario=scenario, workers=workers,
                                 stochastic=stochastic, leaderboard=leaderboard,
-                                on_result=advance)
-    err.print(f"{len(result.rows)} games stored in {result.path}")
+                                on_result=advance, resume=resume)
+    resumed = (f" ({result.resumed} of them from the interrupted run, resumed)"
+               if result.resumed else "")
+    err.print(f"{len(result.rows)} games stored in {result.path}{resumed}")
+    result.specs = specs
     return result
 
 
@@ -159,6 +205,8 @@ def mix(
         help="Worker processes. [default: all cores]", show_default=False)] = None,
     stochastic: Annotated[bool, typer.Option("--stochastic", help="Sample actions.")] = False,
     leaderboard: LeaderboardDir = Path("leaderboard"),
+    resume: ResumeOpt = None,
+    new: NewOpt = False,
 ) -> None:
     """Play a mover of one algorithm with a shooter of another (kind mix), or --all of them."""
     from arena.mixing import all_mixes, discover, matrix, mix_entrant, resolve
@@ -183,7 +231,10 @@ def mix(
     else:
         specs = [mix_entrant(resolve(mover, "mover", found.infos),
                              resolve(shooter, "shooter", found.infos), scenario)]
-    result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard)
+    result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard,
+                   _resume_mode(resume, new))
+    _report_forfeits(result.rows)
+    _report_failures(result)
     if not all_:
         for table in _summary_tables(result.rows, f"mix run {result.run_id}"):
             out.print(table)
@@ -437,11 +488,21 @@ def main() -> None:
         err.print(f"arena: error: {e}", markup=False)
         sys.exit(1)
     except (KeyboardInterrupt, typer.Abort):
-        err.print("arena: interrupted; runs already stored are untouched", markup=False)
-        sys.exit(130)
+        _interrupted()
     except TyperException as e:  # usage errors: a bad option, a missing argument
         message = e.format_message() if hasattr(e, "format_message") else str(e)
         if message:  # empty after no_args_is_help has printed the help
             err.print(f"arena: error: {message}", markup=False)
         sys.exit(2)
+    if rc == 130:  # Typer turns a KeyboardInterrupt into Exit(130) and returns its code
+        _interrupted()
     sys.exit(rc if isinstance(rc, int) else 0)
+
+
+def _interrupted() -> None:
+    # The real stderr, written plainly: the interrupt may have struck while Rich's live
+    # progress display had sys.stderr redirected into its buffer.
+    sys.__stderr__.write("arena: interrupted; the games finished so far are stored, and the "
+                         "same command plays the rest\n")
+    sys.__stderr__.flush()
+    sys.exit(130)

@@ -172,6 +172,11 @@ class OracleDecider(Decider):
         return move if self.role == "mover" else shoot
 
 
+class Forfeit(Exception):
+    """A policy broke the contract during play (a NaN or infinite output): the game is
+    forfeited, and the entrant stands still for the rest of it."""
+
+
 class PolicyDecider(Decider):
     """A policy network with its own frame stack; a joint policy playing one role answers
     with its marginal for that role (``role_values``)."""
@@ -192,6 +197,10 @@ class PolicyDecider(Decider):
         obs = self.stack.reset(screen) if self.first else self.stack.push(screen)
         self.first = False
         values = self.policy(obs[None])[0]
+        if not np.isfinite(values).all():
+            bad = "NaN" if np.isnan(values).any() else "inf"
+            raise Forfeit(f"{Path(self.policy.info.path).name} output {bad} "
+                          f"({self.policy.info.output} {np.array2string(values, precision=3)})")
         if self.project:
             values = role_values(values, self.policy.info.output, self.role)
         if self.sample:

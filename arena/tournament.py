@@ -1,10 +1,11 @@
-"""A run from end to end: entrants from files, seeded games, rows, one leaderboard file."""
+"""A run from end to end: entrants from files, seeded games, rows, one leaderboard file;
+an interrupted run resumed where it stopped."""
 
 from __future__ import annotations
 
 import glob
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -14,9 +15,9 @@ import vizdoom
 
 import arena
 from arena.entrants import BUILTINS, EntrantSpec, builtin_entrant, entrants_from_policies
-from arena.runner import GameResult, play_games, policy_infos
+from arena.runner import GameFailure, GameResult, play_games, policy_infos
 from arena.scenarios import load_scenario
-from arena.store import load_leaderboard, new_run_id, write_run
+from arena.store import RunBusy, RunWriter, interrupted_runs, load_leaderboard, new_run_id
 
 
 class InputError(ValueError):
@@ -93,6 +94,7 @@ def game_rows(results: list[GameResult], specs: list[EntrantSpec], *, run_id: st
             **r.record.as_dict(),
             "wall_s": r.wall_s,
             **versions,
+            "forfeit": r.forfeit,
         })
     return rows
 
@@ -102,6 +104,26 @@ class RunResult:
     run_id: str
     path: Path
     rows: pd.DataFrame
+    resumed: int = 0  # games found on disk from an interrupted attempt
+    failures: list[GameFailure] = field(default_factory=list)
+
+
+def run_plan(specs: list[EntrantSpec], games: int, seed: int, scenario: str,
+             stochastic: bool) -> dict:
+    """What a run plays, as plain data: a rerun of the same command has the same plan."""
+    entrants = []
+    for spec in specs:
+        mover, shooter = spec.half("mover"), spec.half("shooter")
+        entrants.append({"name": spec.name, "kind": spec.kind,
+                         "mover": [mover["algo"], mover["sha256"]],
+                         "shooter": [shooter["algo"], shooter["sha256"]]})
+    return {"entrants": entrants, "games": games, "base_seed": seed, "scenario": scenario,
+            "action_mode": "stochastic" if stochastic else "greedy"}
+
+
+def _same_plan(a: dict, b: dict) -> bool:
+    keys = ("entrants", "games", "base_seed", "scenario", "action_mode")
+    return all(a.get(k) == b.get(k) for k in keys)
 
 
 def run_tournament(
@@ -113,13 +135,58 @@ def run_tournament(
     stochastic: bool = False,
     leaderboard: Path | str = "leaderboard",
     on_result: Callable[[GameResult], None] | None = None,
+    resume: str | bool = True,
 ) -> RunResult:
-    """Play every entrant on the run's seeded games and store the rows as one run file."""
-    started_at = datetime.now(UTC)
-    run_id = new_run_id(started_at)
-    results = play_games(specs, games, seed, scenario=scenario, workers=workers,
-                         stochastic=stochastic, on_result=on_result)
-    rows = game_rows(results, specs, run_id=run_id, started_at=started_at, scenario=scenario,
-                     base_seed=seed, stochastic=stochastic)
-    path = write_run(rows, leaderboard, run_id)
-    return RunResult(run_id, path, load_leaderboard(path))
+    """Play every entrant on the run's seeded games and store the rows as one run file.
+
+    Finished games reach disk chunk by chunk while the run goes. ``resume=True`` continues
+    an interrupted run with the same plan if there is one (playing only its missing games);
+    a run id continues that run (InputError if its plan differs); False always starts anew.
+    """
+    plan = run_plan(specs, games, seed, scenario, stochastic)
+    writer = _open_run(leaderboard, plan, resume)
+    try:
+        done = writer.recorded()
+        started_at = (done["started_at"].iloc[0].to_pydatetime() if len(done)
+                      else datetime.now(UTC))
+        index = {spec.name: k for k, spec in enumerate(specs)}
+        skip = frozenset((index[e], int(g)) for e, g in zip(done["entrant"], done["game"],
+                                                            strict=True) if e in index)
+
+        def store(chunk: list[GameResult]) -> None:
+            writer.add(game_rows(chunk, specs, run_id=writer.run_id, started_at=started_at,
+                                 scenario=scenario, base_seed=seed, stochastic=stochastic))
+
+        failures: list[GameFailure] = []
+        play_games(specs, games, seed, scenario=scenario, workers=workers,
+                   stochastic=stochastic, on_result=on_result, skip=skip, on_chunk=store,
+                   failures=failures)
+        path = writer.finish()
+    finally:
+        writer.close()
+    return RunResult(writer.run_id, path, load_leaderboard(path), resumed=len(skip),
+                     failures=failures)
+
+
+def _open_run(leaderboard: Path | str, plan: dict, resume: str | bool) -> RunWriter:
+    """The writer of the run to play: an interrupted one to resume, or a new one."""
+    if isinstance(resume, str):
+        found = [p for p in interrupted_runs(leaderboard) if p["run_id"] == resume]
+        if not found:
+            raise InputError(f"--resume {resume}: no interrupted run with that id in "
+                             f"{leaderboard}")
+        if not _same_plan(found[0], plan):
+            raise InputError(f"--resume {resume}: that run played other entrants, games, "
+                             "seed, scenario or action mode; give its own command")
+        try:
+            return RunWriter(leaderboard, resume, plan)
+        except RunBusy as e:
+            raise InputError(f"--resume {resume}: {e}") from None
+    if resume:
+        for found in interrupted_runs(leaderboard):
+            if _same_plan(found, plan):
+                try:
+                    return RunWriter(leaderboard, found["run_id"], plan)
+                except RunBusy:
+                    continue  # another process took it up just now
+    return RunWriter(leaderboard, new_run_id(), plan)

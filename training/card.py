@@ -45,7 +45,7 @@ def oracle_mean(cfg) -> float:
     from arena.runner import play_games
 
     results = play_games([builtin_entrant("oracle", cfg.frame_skip)], cfg.eval_games,
-                         cfg.eval_seed)
+                         cfg.eval_seed, in_process=True)
     return float(np.mean([r.record.reward for r in results]))
 
 

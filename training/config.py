@@ -76,12 +76,12 @@ OFF_POLICY = {"frames": "uint8", "n_envs": 16, "rollout": 1, "minibatch": 64,
 ALGO_DEFAULTS: dict[str, dict] = {
     "mappo": {},
     "ppo": {},
-    "a2c": {"steps": 300_000, "rollout": 8, "lr": 7e-4, "lr_end": 1e-4, "entropy": 0.01},
-    "maa2c": {"steps": 300_000, "rollout": 8, "lr": 7e-4, "lr_end": 1e-4, "entropy": 0.01},
+    "a2c": {"steps": 300_000, "rollout": 8, "lr": 5e-4, "lr_end": 5e-5, "entropy": 0.01},
+    "maa2c": {"steps": 200_000, "rollout": 8, "lr": 5e-4, "lr_end": 5e-5, "entropy": 0.01},
     "dqn": {**OFF_POLICY, "steps": 150_000, "gradient_steps": 2, "lr": 2.5e-4, "lr_end": 5e-5,
             "target_every": 250},
-    "sac": {**OFF_POLICY, "steps": 120_000, "lr": 3e-4, "lr_end": 5e-5, "tau": 0.005},
-    "maddpg": {**OFF_POLICY, "steps": 120_000, "lr": 3e-4, "lr_end": 5e-5, "tau": 0.01},
+    "sac": {**OFF_POLICY, "steps": 100_000, "lr": 3e-4, "lr_end": 5e-5, "tau": 0.005},
+    "maddpg": {**OFF_POLICY, "steps": 100_000, "lr": 3e-4, "lr_end": 5e-5, "tau": 0.01},
 }
 
 # The paper's Table 2 for the PPO family: lr 1e-5 decaying to 1e-7, gamma 0.98, lambda 0.95,

@@ -5,6 +5,8 @@ update step) and who its agents are (``agents.py``)."""
 from __future__ import annotations
 
 import os
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -70,7 +72,7 @@ def export_agents(algo: str, learner, cfg: TrainConfig, directory: Path, *,
 def evaluate(paths: list[Path], cfg: TrainConfig) -> dict[str, float]:
     """The arena's own seeded games, greedy actions: mean reward, kill rate, steps, shots."""
     specs = entrants_from_policies(policy_infos(paths))
-    results = play_games(specs, cfg.eval_games, cfg.eval_seed, workers=1)
+    results = play_games(specs, cfg.eval_games, cfg.eval_seed, in_process=True)
     rec = [r.record for r in results]
     return {
         "eval_mean": float(np.mean([r.reward for r in rec])),
@@ -119,6 +121,7 @@ def train(algo: str, cfg: TrainConfig, run_dir: Path | str,
     steps_per_update = cfg.n_envs * learner.rollout_steps
     paths = policy_paths(algo, spec.agents, run_dir)
     pending: list[dict] = []
+    previous = _interrupt_on_sigterm()
     try:
         while state["env_steps"] < cfg.steps:
             lr = learner.set_progress(state["env_steps"], state["env_steps"] / cfg.steps)
@@ -160,8 +163,23 @@ def train(algo: str, cfg: TrainConfig, run_dir: Path | str,
         raise
     finally:
         envs.close()
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     _save(ckpt, run_dir, learner, envs, generator, cfg, state)
     return TrainResult(run_dir, paths, pd.DataFrame(log))
+
+
+def _interrupt_on_sigterm():
+    """Make SIGTERM (``kill``) act as Ctrl-C: checkpoint, close the engines, stop; without
+    this the envs' engine processes outlive a killed run. The previous handler, or None
+    where handlers cannot be set (not the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 def _mean_stats(stats: list[dict]) -> dict[str, float]:
