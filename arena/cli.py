@@ -477,14 +477,14 @@ def train(
 
 def main() -> None:
     """Entry point: user errors end in one line on stderr, never a traceback."""
-    from arena.entrants import EntrantError
+    from arena.entrants import EntrantError, Forfeit
     from arena.policy import ContractError
     from arena.scenarios import UnknownScenario
     from arena.tournament import InputError
 
     try:
         rc = app(standalone_mode=False)
-    except (UserError, ContractError, EntrantError, InputError, UnknownScenario) as e:
+    except (UserError, ContractError, EntrantError, InputError, UnknownScenario, Forfeit) as e:
         err.print(f"arena: error: {e}", markup=False)
         sys.exit(1)
     except (KeyboardInterrupt, typer.Abort):

@@ -26,3 +26,8 @@ class AgentSpec:
 
 JOINT = (AgentSpec("joint", ("r_move", "r_shoot", "r_hit")),)
 SPLIT = (AgentSpec("mover", ("r_move", "r_hit")), AgentSpec("shooter", ("r_shoot", "r_hit")))
+# Both agents paid the whole reward (MADDPG's cooperative setting): with only its own part,
+# MADDPG's shooter pays nothing for waiting, and its greedy policy kept falling back to
+# "never shoot" (measured: 3 of the last 11 evaluations of a 100k-step run scored -300).
+TEAM = (AgentSpec("mover", ("r_move", "r_shoot", "r_hit")),
+        AgentSpec("shooter", ("r_move", "r_shoot", "r_hit")))

@@ -77,19 +77,19 @@ def plot_curve(log: pd.DataFrame, path: Path, title: str, ceiling: float) -> Pat
 
 
 def write_card(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Path],
-               out: Path) -> Path:
+               out: Path, note: str | None = None) -> Path:
     """Write ``ALGO.md``, ``ALGO_curve.png`` and ``ALGO_train_log.parquet`` into ``out``."""
     ceiling = oracle_mean(cfg)
     log.to_parquet(out / f"{algo}_train_log.parquet", index=False)
     curve = plot_curve(log, out / f"{algo}_curve.png", f"{algo} on Basic, seed {cfg.seed}",
                        ceiling)
     card = out / f"{algo}.md"
-    card.write_text(card_text(algo, log, cfg, command, policies, curve, ceiling))
+    card.write_text(card_text(algo, log, cfg, command, policies, curve, ceiling, note))
     return card
 
 
 def card_text(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Path],
-              curve: Path, ceiling: float) -> str:
+              curve: Path, ceiling: float, note: str | None = None) -> str:
     """The markdown card: how it was trained and how it scores."""
     evals = log.dropna(subset=["eval_mean"])
     last = evals.iloc[-1]
@@ -106,6 +106,7 @@ def card_text(algo: str, log: pd.DataFrame, cfg, command: str, policies: list[Pa
         f"- seed {cfg.seed}, {int(log['env_steps'].iloc[-1]):,} environment steps, "
         f"{wall:.0f} s wall (evaluations included)",
         f"- machine: {machine()}",
+        *([f"- {note}"] if note else []),
         f"- config (also stored in each file as `arena.config`): frame skip {cfg.frame_skip}, "
         f"observation {cfg.channels}x{cfg.height}x{cfg.width} ({cfg.frames} frames) from a "
         f"{cfg.screen} screen cropped {cfg.crop}, {cfg.n_envs} envs x {cfg.rollout} steps per "

@@ -81,7 +81,8 @@ ALGO_DEFAULTS: dict[str, dict] = {
     "dqn": {**OFF_POLICY, "steps": 150_000, "gradient_steps": 2, "lr": 2.5e-4, "lr_end": 5e-5,
             "target_every": 250},
     "sac": {**OFF_POLICY, "steps": 100_000, "lr": 3e-4, "lr_end": 5e-5, "tau": 0.005},
-    "maddpg": {**OFF_POLICY, "steps": 100_000, "lr": 3e-4, "lr_end": 5e-5, "tau": 0.01},
+    "maddpg": {**OFF_POLICY, "steps": 100_000, "minibatch": 32, "gradient_steps": 2,
+               "lr": 5e-4, "lr_end": 5e-5, "tau": 0.01},
 }
 
 # The paper's Table 2 for the PPO family: lr 1e-5 decaying to 1e-7, gamma 0.98, lambda 0.95,

@@ -20,7 +20,7 @@ import torch
 from arena.entrants import entrants_from_policies
 from arena.runner import play_games, policy_infos
 from training.a2c import A2CAgent
-from training.agents import JOINT, SPLIT, AgentSpec
+from training.agents import JOINT, SPLIT, TEAM, AgentSpec
 from training.config import TrainConfig
 from training.dqn import DQN
 from training.export import export_policy
@@ -45,7 +45,7 @@ ALGORITHMS = {
     "maa2c": Algorithm("maa2c", SPLIT, partial(OnPolicy, agent_cls=A2CAgent)),
     "dqn": Algorithm("dqn", JOINT, DQN),
     "sac": Algorithm("sac", JOINT, SAC),
-    "maddpg": Algorithm("maddpg", SPLIT, MADDPG),
+    "maddpg": Algorithm("maddpg", TEAM, MADDPG),
 }
 
 

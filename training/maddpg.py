@@ -4,8 +4,8 @@ a shooter actor, and for each agent a centralised critic that sees both agents' 
 Each critic is the paper's network with one output per joint action, Q_i(s, m, s') for
 every (mover, shooter) pair; fed soft actions it is the bilinear form
 ``sum_ms p_mover[m] p_shooter[s] Q_i(s, m, s)``, so the actor's gradient flows through its
-Gumbel-softmax sample. Each agent is paid its own reward, as in MA-PPO; the two actors are
-exported as a mover and a shooter.
+Gumbel-softmax sample. Both agents are paid the whole reward (``agents.TEAM``: MADDPG's
+cooperative setting); the two actors are exported as a mover and a shooter.
 """
 
 from __future__ import annotations
