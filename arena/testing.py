@@ -65,3 +65,15 @@ def write_linear_policy(path: Path | str, **kwargs) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     onnx.save(linear_policy_model(**kwargs), path)
     return path
+
+
+def external_data_model(location: str) -> onnx.ModelProto:
+    """A linear policy whose weight claims to live in the external file ``location`` (a
+    hostile file: the arena must refuse it without opening anything)."""
+    model = linear_policy_model()
+    weight = next(t for t in model.graph.initializer if t.name == "weight")
+    weight.data_location = TensorProto.EXTERNAL
+    entry = weight.external_data.add()
+    entry.key, entry.value = "location", location
+    weight.ClearField("raw_data")
+    return model

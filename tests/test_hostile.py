@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from onnx import TensorProto, helper
 
 from arena.policy import MAX_FILE_BYTES, ContractError, load_policy
-from arena.testing import linear_policy_model
+from arena.testing import external_data_model, linear_policy_model
 
 
 def _obs_model(c, h, w, outputs=1):
@@ -77,13 +77,7 @@ def test_a_file_above_the_size_limit_is_refused_unread(tmp_path):
 
 def test_hostile_files_end_a_run_before_any_game(tmp_path):
     bad = tmp_path / "evil.onnx"
-    model = linear_policy_model()
-    weight = next(t for t in model.graph.initializer if t.name == "weight")
-    weight.data_location = TensorProto.EXTERNAL
-    entry = weight.external_data.add()
-    entry.key, entry.value = "location", "../../../etc/passwd"
-    weight.ClearField("raw_data")
-    bad.write_bytes(model.SerializeToString())
+    bad.write_bytes(external_data_model("../../../etc/passwd").SerializeToString())
     proc = run_cli("run", bad, "--games", 2, "-l", tmp_path / "lb")
     assert proc.returncode == 1 and "external data" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr

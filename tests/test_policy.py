@@ -4,7 +4,7 @@ import pytest
 from onnx import TensorProto, helper
 
 from arena.policy import ContractError, load_policy
-from arena.testing import linear_policy_model, write_linear_policy
+from arena.testing import external_data_model, write_linear_policy
 
 
 def _refused(path) -> str:
@@ -114,12 +114,7 @@ def test_custom_domain_refused(tmp_path):
 
 
 def test_external_data_refused(tmp_path):
-    model = linear_policy_model()
-    weight = next(t for t in model.graph.initializer if t.name == "weight")
-    weight.data_location = TensorProto.EXTERNAL
-    entry = weight.external_data.add()
-    entry.key, entry.value = "location", "../../etc/passwd"
-    weight.ClearField("raw_data")
+    model = external_data_model("../../etc/passwd")
     path = tmp_path / "ext.onnx"
     path.write_bytes(model.SerializeToString())
     assert "external data" in _refused(path)
