@@ -105,7 +105,7 @@ def run(
     for table in _summary_tables(result.rows, f"run {result.run_id}"):
         out.print(table)
     _report_forfeits(result.rows)
-    _report_failures(result)
+    _report_failures(result, specs)
 
 
 def _resume_mode(resume: str | None, new: bool) -> str | bool:
@@ -125,14 +125,14 @@ def _report_forfeits(rows) -> None:
                   f"rest of each): {games['forfeit'].iloc[0]}", markup=False)
 
 
-def _report_failures(result) -> None:
+def _report_failures(result, specs) -> None:
     """Games that could not be played (their worker or engine died on every attempt)."""
     if not result.failures:
         return
     err.print(f"warning: {len(result.failures)} games could not be played and are not in the "
               "leaderboard:", markup=False)
     for f in result.failures:
-        err.print(f"  {result.specs[f.entrant].name} game {f.game} (seed {f.seed}): "
+        err.print(f"  {specs[f.entrant].name} game {f.game} (seed {f.seed}): "
                   f"{f.reason}", markup=False)
 
 
@@ -175,7 +175,6 @@ def _play(specs, games, seed, scenario, workers, stochastic, leaderboard, resume
     resumed = (f" ({result.resumed} of them from the interrupted run, resumed)"
                if result.resumed else "")
     err.print(f"{len(result.rows)} games stored in {result.path}{resumed}")
-    result.specs = specs
     return result
 
 
@@ -234,7 +233,7 @@ def mix(
     result = _play(specs, games, seed, scenario, workers, stochastic, leaderboard,
                    _resume_mode(resume, new))
     _report_forfeits(result.rows)
-    _report_failures(result)
+    _report_failures(result, specs)
     if not all_:
         for table in _summary_tables(result.rows, f"mix run {result.run_id}"):
             out.print(table)

@@ -33,7 +33,7 @@ def run_training(algo: str, *, steps: int | None, seed: int | None, preset: str,
     result = train(algo, cfg, run_dir, on_update=progress)
     out.mkdir(parents=True, exist_ok=True)
     shipped = []
-    for path in policy_paths(algo, ALGORITHMS[algo].agents, run_dir):
+    for path in policy_paths(algo, [a.role for a in ALGORITHMS[algo].agents], run_dir):
         shutil.copy2(path, out / path.name)
         shipped.append(out / path.name)
     log = result.log

@@ -26,6 +26,7 @@ from training.dqn import DQN
 from training.export import export_policy
 from training.learners import OnPolicy
 from training.maddpg import MADDPG
+from training.optim import scheduled_lr
 from training.ppo import PPOAgent
 from training.rollout import VecEnv, collect_rollout
 from training.sac import SAC
@@ -49,19 +50,18 @@ ALGORITHMS = {
 }
 
 
-def policy_paths(algo: str, agents, directory: Path) -> list[Path]:
+def policy_paths(algo: str, roles: list[str], directory: Path) -> list[Path]:
     """Where an algorithm's exported files go: ``ALGO.onnx`` or ``ALGO_ROLE.onnx``."""
-    if len(agents) == 1:
+    if len(roles) == 1:
         return [directory / f"{algo}.onnx"]
-    return [directory / f"{algo}_{a.role if hasattr(a, 'role') else a[0]}.onnx"
-            for a in agents]
+    return [directory / f"{algo}_{role}.onnx" for role in roles]
 
 
 def export_agents(algo: str, learner, cfg: TrainConfig, directory: Path, *,
                   steps: int | None = None, seconds: float | None = None) -> list[Path]:
     """Every exported network of the learner as a contract-1 file with its provenance."""
     exports = learner.exports()
-    paths = policy_paths(algo, exports, directory)
+    paths = policy_paths(algo, [role for role, _, _ in exports], directory)
     for (role, net, output), path in zip(exports, paths, strict=True):
         export_policy(net, path, role=role, algo=algo, output=output,
                       frame_skip=cfg.frame_skip, obs=cfg.obs, train_seed=cfg.seed,
@@ -119,12 +119,13 @@ def train(algo: str, cfg: TrainConfig, run_dir: Path | str,
     log: list[dict] = state["log"]
     t_start = time.perf_counter() - state["wall_s"]
     steps_per_update = cfg.n_envs * learner.rollout_steps
-    paths = policy_paths(algo, spec.agents, run_dir)
+    paths = policy_paths(algo, [a.role for a in spec.agents], run_dir)
     pending: list[dict] = []
     previous = _interrupt_on_sigterm()
     try:
         while state["env_steps"] < cfg.steps:
-            lr = learner.set_progress(state["env_steps"], state["env_steps"] / cfg.steps)
+            lr = scheduled_lr(cfg, state["env_steps"] / cfg.steps)
+            learner.set_progress(state["env_steps"], lr)
             rollout = collect_rollout(envs, learner.actors, learner.rollout_steps)
             pending.append(learner.learn(rollout, generator))
             state["env_steps"] += steps_per_update

@@ -20,14 +20,9 @@ from torch.distributions import Categorical
 from training.advantages import gae, next_values
 from training.agents import AgentSpec
 from training.config import TrainConfig
+from training.optim import optimise, set_lr
 from training.ppo import Batch
 from training.replay import ReplayBuffer, Transitions, update_target
-
-
-def set_lr(optimisers, lr: float) -> None:
-    for opt in optimisers:
-        for group in opt.param_groups:
-            group["lr"] = lr
 
 
 class OnPolicy:
@@ -39,11 +34,9 @@ class OnPolicy:
         self.actors = self.agents
         self.rollout_steps = cfg.rollout
 
-    def set_progress(self, env_steps: int, frac: float) -> float:
-        lr = self.cfg.lr + frac * (self.cfg.lr_end - self.cfg.lr)
+    def set_progress(self, env_steps: int, lr: float) -> None:
         for agent in self.agents:
             agent.set_lr(lr)
-        return lr
 
     def learn(self, rollout, generator: torch.Generator) -> dict[str, float]:
         """Each agent's advantages on its own reward, then its update step."""
@@ -117,11 +110,9 @@ class OffPolicy:
         self.optimisers: list[torch.optim.Optimizer] = []
         self.targets: list[tuple[nn.Module, nn.Module]] = []
 
-    def set_progress(self, env_steps: int, frac: float) -> float:
+    def set_progress(self, env_steps: int, lr: float) -> None:
         self.env_steps = env_steps
-        lr = self.cfg.lr + frac * (self.cfg.lr_end - self.cfg.lr)
         set_lr(self.optimisers, lr)
-        return lr
 
     def learn(self, rollout, generator: torch.Generator) -> dict[str, float]:
         cfg = self.cfg
@@ -145,10 +136,7 @@ class OffPolicy:
         raise NotImplementedError
 
     def step(self, opt: torch.optim.Optimizer, params, loss: torch.Tensor) -> None:
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        nn.utils.clip_grad_norm_(params, self.cfg.max_grad_norm)
-        opt.step()
+        optimise(opt, params, loss, self.cfg.max_grad_norm)
 
     def state_dict(self) -> dict:
         return {"parts": {k: v.state_dict() for k, v in self.parts.items()},

@@ -12,6 +12,7 @@ from torch.distributions import Categorical
 from training.agents import AgentSpec
 from training.config import TrainConfig
 from training.networks import PaperNet
+from training.optim import optimise, set_lr
 
 
 class Batch(NamedTuple):
@@ -49,15 +50,10 @@ class ActorCritic:
                           for i in range(0, len(x), chunk)]).numpy()
 
     def set_lr(self, lr: float) -> None:
-        for opt in (self.actor_opt, self.critic_opt):
-            for group in opt.param_groups:
-                group["lr"] = lr
+        set_lr((self.actor_opt, self.critic_opt), lr)
 
     def _step(self, opt: torch.optim.Optimizer, net: nn.Module, loss: torch.Tensor) -> None:
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        nn.utils.clip_grad_norm_(net.parameters(), self.cfg.max_grad_norm)
-        opt.step()
+        optimise(opt, net.parameters(), loss, self.cfg.max_grad_norm)
 
     def state_dict(self) -> dict:
         return {k: getattr(self, k).state_dict()
